@@ -1,0 +1,59 @@
+"""`perception` command line: one sub-command per task, registered by each sub-package.
+
+Each module in ``_COMMAND_MODULES`` exposes ``register(subparsers)``, which adds its
+sub-commands and sets ``func`` on them. ``perception bench KIND`` dispatches to the
+module's ``bench`` function listed in ``_BENCHMARKS``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from perception.errors import InputError
+
+_COMMAND_MODULES = (
+    "perception.detector.cli",
+    "perception.tracking.cli",
+    "perception.video_cli",
+)
+_BENCHMARKS = {
+    "detector": "perception.detector.bench",
+    "tracker": "perception.tracking.bench",
+}
+
+
+def _run_bench(args: argparse.Namespace) -> int:
+    module = importlib.import_module(_BENCHMARKS[args.kind])
+    return module.main(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="perception", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name in _COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
+    bench = sub.add_parser("bench", help="benchmarks that print JSON")
+    bench.add_argument("kind", choices=sorted(_BENCHMARKS))
+    bench.add_argument("--size", type=int, default=416, help="detector input size (px)")
+    bench.add_argument("--json", dest="json_out", default=None, help="also write the JSON here")
+    bench.add_argument("--repeats", type=int, default=None, help="timed repetitions")
+    bench.set_defaults(func=_run_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as err:
+        print(f"perception: error: {err}", file=sys.stderr)
+        return err.exit_code
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
