@@ -18,6 +18,7 @@ _COMMAND_MODULES = (
     "paddysim.commands.run",
     "paddysim.commands.score",
     "paddysim.commands.bench",
+
 )
 
 

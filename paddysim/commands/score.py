@@ -1,7 +1,116 @@
-"""Placeholder sub-command module (to be written)."""
+"""`paddysim score`: score any MOTChallenge ground truth against tracks (and detections).
+
+Prints a table (overall and per class) and, with ``--json OUT``, writes the same numbers as
+``report.json`` does: ``{"tracking": {...}, "detection": {...}}`` (``detection`` only with
+``--dets``), written to a temporary file first and then renamed, so a failed run never
+leaves half a file. Bad input raises :class:`perception.errors.InputError` (exit 2).
+"""
+
+from __future__ import annotations
 
 import argparse
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from perception.errors import InputError
+from perception.metrics import score_files
+
+_TRACK_ROWS = ("MOTA", "MOTP", "IDF1", "HOTA", "DetA", "AssA", "IDSW", "Frag", "FP", "FN",
+               "MT", "ML")
+_DET_ROWS = ("mIoU", "mIoU_matched", "precision", "recall", "AP50")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add this module's sub-command to ``paddysim``."""
+    """Add ``paddysim score`` to the ``paddysim`` command line."""
+    p = subparsers.add_parser(
+        "score",
+        help="score MOTChallenge files (MOTA, IDF1, HOTA, mIoU, AP50)",
+        description="Score a MOTChallenge ground-truth file against tracks (and detections). "
+                    "GT below --min-visibility or --min-height, or with active=0, is don't-care.",
+    )
+    p.add_argument("--gt", required=True, help="gt.txt: frame,id,x,y,w,h,active,class,visibility")
+    p.add_argument("--tracks", required=True, help="tracks: frame,id,x,y,w,h,conf,class,...")
+    p.add_argument("--dets", help="detections: frame,-1,x,y,w,h,conf,class,... (optional)")
+    p.add_argument("--min-visibility", type=float, default=0.25, metavar="F",
+                   help="GT visible below this fraction is don't-care (default 0.25)")
+    p.add_argument("--min-height", type=float, default=10.0, metavar="PX",
+                   help="GT boxes lower than this many pixels are don't-care (default 10)")
+    p.add_argument("--json", dest="json_out", metavar="OUT", help="write the scores as JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Score, print the table, write JSON if asked; 0 on success."""
+    for flag, value in (("--min-visibility", args.min_visibility),
+                        ("--min-height", args.min_height)):
+        if not math.isfinite(value) or value < 0:
+            raise InputError(f"{flag} is {value}; expected a finite number >= 0.")
+    if args.json_out and not Path(args.json_out).resolve().parent.is_dir():
+        raise InputError(f"--json {args.json_out}: its folder does not exist.")
+    result = score_files(args.gt, args.tracks, args.dets, args.min_visibility, args.min_height)
+    print(format_table(result))
+    if args.json_out:
+        payload = dict(result)
+        payload["inputs"] = {"gt": str(args.gt), "tracks": str(args.tracks), "dets": args.dets,
+                             "min_visibility": args.min_visibility,
+                             "min_height": args.min_height}
+        write_json_atomic(Path(args.json_out), payload)
+        print(f"wrote {args.json_out}")
+    return 0
+
+
+def _cell(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:.4f}"
+    return str(value)
+
+
+def _table(title: str, rows: tuple[str, ...], columns: dict[str, dict]) -> list[str]:
+    names = list(columns)
+    width = max(14, *(len(n) + 2 for n in names))
+    lines = [f"{title:<14}" + "".join(f"{n:>{width}}" for n in names)]
+    for key in rows:
+        lines.append(f"{key:<14}" + "".join(f"{_cell(columns[n].get(key, '-')):>{width}}"
+                                             for n in names))
+    return lines
+
+
+def format_table(result: dict) -> str:
+    """A plain-text table of the tracking (and detection) scores, overall and per class."""
+    trk = result["tracking"]
+    lines = _table("tracking", _TRACK_ROWS, {"overall": trk, **trk["per_class"]})
+    lines.append(f"(per-class tracks by {trk['per_class_source']}; "
+                 f"{trk['num_gt_dets']} GT boxes, {trk['num_tracker_dets']} track boxes, "
+                 f"{trk['num_frames']} frames)")
+    det = result.get("detection")
+    if det is not None:
+        lines.append("")
+        lines += _table("detection", _DET_ROWS + ("n_gt", "n_det"),
+                        {"overall": det, **det["per_class"]})
+        if det.get("per_distance"):
+            lines.append("")
+            lines += _table("distance", ("mIoU", "mIoU_matched", "recall", "n_gt"),
+                            det["per_distance"])
+    return "\n".join(lines)
+
+
+def write_json_atomic(path: Path, payload: dict) -> None:
+    """Write ``payload`` as JSON to ``path`` via a temporary file in the same folder."""
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"--json {path}: folder {folder} does not exist.")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(payload, fh, indent=2, allow_nan=False)
+            fh.write("\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

@@ -1,0 +1,256 @@
+"""The scenario schema and a validator that names the file, line and field of an error.
+
+The schema is data: a mapping of key → :class:`Field`. Validation fills in defaults and
+returns a plain dict; it raises :class:`perception.errors.InputError` with
+``FILE, line N, field a.b[2].c: what is wrong`` on the first problem found.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import yaml
+
+from perception.errors import InputError
+
+Number = (int, float)
+
+
+@dataclass(frozen=True)
+class Field:
+    """One key: ``kind`` is float, int, str, bool, 'vec2', 'vec3', 'rgb', 'range',
+    'strlist', a nested schema dict, or ('list', item-spec). """
+
+    kind: Any
+    default: Any = None
+    required: bool = False
+    choices: tuple | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    absent_none: bool = False  # a nested mapping that is None when the key is absent
+
+
+GPS = {"sigma": Field(float, 0.02, minimum=0), "rate": Field(float, 10.0, minimum=0.1),
+       "heading_sigma": Field(float, 0.005, minimum=0),
+       "dropout": Field(float, 0.0, minimum=0, maximum=1)}
+STEP_KEYS = ("walk_to", "pause", "posture", "turn_to", "wander", "follow")
+STEP = {
+    "walk_to": Field("vec2"), "speed": Field(float, None, minimum=0.05, maximum=3.0),
+    "pause": Field(float, None, minimum=0), "posture": Field(str), "for": Field(float, None,
+                                                                                minimum=0),
+    "turn_to": Field(float), "wander": Field(absent_none=True, kind={
+        "radius": Field(float, 3.0, minimum=0.1), "for": Field(float, 10.0, minimum=0),
+        "speed": Field(float, 0.6, minimum=0.05, maximum=3.0)}),
+    "follow": Field(absent_none=True, kind={
+        "actor": Field(int, required=True, minimum=1), "distance": Field(float, 2.0, minimum=0.3),
+        "for": Field(float, 1e9, minimum=0), "speed": Field(float, 1.0, minimum=0.05,
+                                                            maximum=3.0)}),
+}
+ACTOR = {
+    "kind": Field(str, required=True, choices=("farmer", "buffalo")),
+    "id": Field(int, None, minimum=1),
+    "start": Field("vec2", required=True),
+    "heading": Field(float, 0.0),
+    "height": Field(float, None, minimum=1.5, maximum=1.85),
+    "shoulder": Field(float, None, minimum=1.3, maximum=1.5),
+    "hat": Field(bool, None),
+    "posture": Field(str, None),
+    "script": Field(("list", STEP), []),
+}
+SCHEMA = {
+    "description": Field(str, ""),
+    "seed": Field(int, 0, minimum=0),
+    "duration": Field(float, 10.0, minimum=0.1, maximum=3600),
+    "time_step": Field(float, 0.02, minimum=0.001, maximum=0.1),
+    "tags": Field("strlist", []),
+    "camera": Field({
+        "width": Field(int, 640, minimum=32, maximum=4096),
+        "height": Field(int, 480, minimum=32, maximum=4096),
+        "hfov_deg": Field(float, 62.0, minimum=10, maximum=150),
+        "mount_height": Field(float, 1.3, minimum=0.3, maximum=5),
+        "pitch_deg": Field(float, 12.0, minimum=-30, maximum=80),
+        "rate": Field(float, 10.0, minimum=0.5, maximum=60)}),
+    "field": Field({
+        "size": Field("vec2", [60.0, 60.0]),
+        "turbidity": Field(float, 0.55, minimum=0, maximum=1),
+        "water_rgb": Field("rgb", [0.36, 0.35, 0.26]),
+        "seedling_height": Field("range", [0.15, 0.30]),
+        "seedling_rgb": Field("rgb", [0.32, 0.58, 0.2]),
+        "reflections": Field(bool, True),
+        "ripples": Field(bool, True)}),
+    "sun": Field({"direction": Field("vec3", [0.4, 0.3, 1.0])}),
+    "transplanter": Field({
+        "speed": Field(float, 0.7, minimum=0, maximum=3),
+        "start_pass": Field(int, 8, minimum=0),
+        "start_along": Field(float, 8.0, minimum=0),
+        "passes": Field(int, 30, minimum=1),
+        "row_length": Field(float, 50.0, minimum=5),
+        "margin": Field(float, 4.0, minimum=0.5),
+        "lookahead": Field(float, 1.6, minimum=0.3),
+        "slip": Field(float, 0.05, minimum=0, maximum=0.5),
+        "gps": Field(GPS)}),
+    "actors": Field(("list", ACTOR), []),
+    "expect": Field(dict, {}),
+}
+
+
+class _Validator:
+    def __init__(self, source: str, lines: dict[tuple, int]) -> None:
+        self.source, self.lines = source, lines
+
+    def fail(self, path: tuple, message: str) -> None:
+        line = None
+        probe = path
+        while probe and line is None:
+            line = self.lines.get(probe)
+            probe = probe[:-1]
+        where = f"{self.source}, line {line}" if line else self.source
+        raise InputError(f"{where}, field {_dotted(path) or '(top level)'}: {message}")
+
+    def mapping(self, value: Any, schema: dict, path: tuple) -> dict:
+        if value is None:
+            value = {}
+        if not isinstance(value, dict):
+            self.fail(path, f"expected a mapping of keys, got {type(value).__name__}")
+        for key in value:
+            if key not in schema:
+                known = ", ".join(sorted(schema))
+                self.fail(path + (key,), f"unknown key {key!r} (known keys: {known})")
+        out = {}
+        for key, spec in schema.items():
+            if key in value:
+                out[key] = self.value(value[key], spec, path + (key,))
+            elif spec.required:
+                self.fail(path, f"missing required key {key!r}")
+            elif isinstance(spec.kind, dict) and not spec.absent_none:
+                out[key] = self.mapping({}, spec.kind, path + (key,))
+            else:
+                out[key] = spec.default
+        return out
+
+    def value(self, v: Any, spec: Field, path: tuple) -> Any:
+        kind = spec.kind
+        if v is None and not spec.required and not isinstance(kind, dict):
+            return spec.default
+        if isinstance(kind, dict):
+            return self.mapping(v, kind, path)
+        if isinstance(kind, tuple) and kind[0] == "list":
+            if not isinstance(v, list):
+                self.fail(path, f"expected a list, got {type(v).__name__}")
+            return [self.mapping(item, kind[1], path + (i,)) for i, item in enumerate(v)]
+        if kind is float:
+            if isinstance(v, bool) or not isinstance(v, Number):
+                self.fail(path, f"expected a number, got {v!r}")
+            v = float(v)
+        elif kind is int:
+            if isinstance(v, bool) or not isinstance(v, int):
+                self.fail(path, f"expected an integer, got {v!r}")
+        elif kind is bool:
+            if not isinstance(v, bool):
+                self.fail(path, f"expected true or false, got {v!r}")
+        elif kind is str:
+            if not isinstance(v, str):
+                self.fail(path, f"expected a string, got {v!r}")
+        elif kind is dict:
+            if not isinstance(v, dict):
+                self.fail(path, f"expected a mapping, got {type(v).__name__}")
+        elif kind == "strlist":
+            if not isinstance(v, list) or not all(isinstance(s, str) for s in v):
+                self.fail(path, f"expected a list of strings, got {v!r}")
+        elif kind in ("vec2", "vec3", "rgb", "range"):
+            n = {"vec2": 2, "vec3": 3, "rgb": 3, "range": 2}[kind]
+            if not isinstance(v, list) or len(v) != n or not all(
+                    isinstance(x, Number) and not isinstance(x, bool) for x in v):
+                self.fail(path, f"expected a list of {n} numbers, got {v!r}")
+            v = [float(x) for x in v]
+            if kind == "rgb" and not all(0 <= x <= 1 for x in v):
+                self.fail(path, f"colour components must lie in 0..1, got {v}")
+            if kind == "range" and v[0] > v[1]:
+                self.fail(path, f"a range needs low <= high, got {v}")
+        if spec.choices is not None and v not in spec.choices:
+            self.fail(path, f"{v!r} is not one of {', '.join(map(str, spec.choices))}")
+        if spec.minimum is not None and isinstance(v, Number) and v < spec.minimum:
+            self.fail(path, f"{v} is below the minimum {spec.minimum}")
+        if spec.maximum is not None and isinstance(v, Number) and v > spec.maximum:
+            self.fail(path, f"{v} is above the maximum {spec.maximum}")
+        return v
+
+
+def _dotted(path: tuple) -> str:
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _line_map(node: yaml.Node, path: tuple, lines: dict[tuple, int], source: str) -> None:
+    lines[path] = node.start_mark.line + 1
+    if isinstance(node, yaml.MappingNode):
+        seen = set()
+        for key_node, value_node in node.value:
+            key = key_node.value
+            if key in seen:
+                raise InputError(f"{source}, line {key_node.start_mark.line + 1}, field "
+                                 f"{_dotted(path + (key,))}: the key appears twice")
+            seen.add(key)
+            lines[path + (key,)] = key_node.start_mark.line + 1
+            _line_map(value_node, path + (key,), lines, source)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _line_map(item, path + (i,), lines, source)
+
+
+def parse(text: str, source: str) -> tuple[dict, dict[tuple, int]]:
+    """YAML text → (raw dict, path → line). Syntax errors become InputError."""
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        line = f", line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise InputError(f"{source}{line}: not valid YAML ({problem})") from None
+    lines: dict[tuple, int] = {}
+    if node is not None:
+        _line_map(node, (), lines, source)
+    return raw if raw is not None else {}, lines
+
+
+def validate(raw: Any, source: str, lines: dict[tuple, int]) -> dict:
+    """Check ``raw`` against :data:`SCHEMA`; defaults filled in."""
+    v = _Validator(source, lines)
+    data = v.mapping(raw, SCHEMA, ())
+    ids = set()
+    for i, actor in enumerate(data["actors"]):
+        actor_id = actor["id"] if actor["id"] is not None else i + 1
+        if actor_id in ids:
+            v.fail(("actors", i, "id"), f"actor id {actor_id} is used twice")
+        ids.add(actor_id)
+        actor["id"] = actor_id
+        postures = ("stand", "walk", "squat", "bend") if actor["kind"] == "farmer" else \
+            ("stand", "walk", "graze")
+        if actor["posture"] is not None and actor["posture"] not in postures:
+            v.fail(("actors", i, "posture"), f"{actor['posture']!r} is not a {actor['kind']} "
+                   f"posture ({', '.join(postures)})")
+        for j, step in enumerate(actor["script"]):
+            path = ("actors", i, "script", j)
+            present = [k for k in STEP_KEYS if step.get(k) is not None]
+            if len(present) != 1:
+                v.fail(path, "each script step needs exactly one of "
+                       f"{', '.join(STEP_KEYS)} (got {', '.join(present) or 'none'})")
+            if step["posture"] is not None and step["posture"] not in postures:
+                v.fail(path + ("posture",), f"{step['posture']!r} is not a {actor['kind']} "
+                       f"posture ({', '.join(postures)})")
+    for i, actor in enumerate(data["actors"]):
+        for j, step in enumerate(actor["script"]):
+            if step["follow"] is not None and step["follow"]["actor"] not in ids:
+                v.fail(("actors", i, "script", j, "follow", "actor"),
+                       f"no actor with id {step['follow']['actor']}")
+    for key, bounds in data["expect"].items():
+        if not isinstance(bounds, dict) or not set(bounds) <= {"min", "max"} or not bounds:
+            v.fail(("expect", key), "an expectation is a mapping with min and/or max")
+        for b in bounds.values():
+            if isinstance(b, bool) or not isinstance(b, Number):
+                v.fail(("expect", key), f"bounds must be numbers, got {b!r}")
+    return data

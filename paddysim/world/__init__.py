@@ -1,0 +1,1 @@
+"""The simulated paddy field: field, transplanter, GPS, path follower, actors, world."""

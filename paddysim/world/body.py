@@ -1,0 +1,159 @@
+"""Kinematic bodies made of rigid parts, each with a mirrored copy under the water.
+
+An actor (a farmer, a buffalo, the transplanter) is a set of parts — capsules, boxes,
+ellipsoids, meshes — posed every step from a posture function. Each part is its own
+PyBullet body (mass 0, moved with ``resetBasePositionAndOrientation``), which makes the
+water reflection exact and cheap: the mirrored part sits at (x, y, -z) with rotation
+M R M (M = diag(1, 1, -1)) and a darkened colour, under the semi-transparent water plane.
+The segmentation mask sees the water over a mirrored part, so reflections never enter
+the ground truth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from paddysim.world import meshes
+from paddysim.world.bullet import matrix_to_quaternion, mirror_quaternion, p
+
+HIDDEN_Z = -500.0  # where hidden parts wait (below everything, outside the frustum)
+
+
+@dataclass
+class Part:
+    """One rigid part. ``kind`` is ``capsule`` (size = radius, length), ``ellipsoid``
+    (size = semi-axes x, y, z), ``box`` (size = half extents) or ``mesh`` (``mesh`` given).
+    Colours are RGBA in 0..1."""
+
+    name: str
+    kind: str
+    size: tuple[float, ...]
+    rgba: tuple[float, float, float, float]
+    mesh: meshes.Mesh | None = None
+    collide: bool = True
+
+    def local_mesh(self) -> meshes.Mesh | None:
+        if self.kind == "capsule":
+            return meshes.capsule(self.size[0], self.size[1])
+        if self.kind == "ellipsoid":
+            return meshes.capsule(1.0, 0.0, segments=14, rings=4).scaled(np.array(self.size))
+        if self.kind == "mesh":
+            return self.mesh
+        return None
+
+    def sample_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """Surface points (K, 3) in the part's local frame and the edges (E, 2) joining
+        them (mesh edges, or a box's 12 edges): used for hulls and waterline slicing."""
+        if self.kind == "box":
+            corners = meshes.box_corners(np.array(self.size))
+            diff = (np.abs(corners[:, None] - corners[None]) > 1e-12).sum(axis=2)
+            edges = np.argwhere(np.triu(diff == 1))
+            return corners, edges
+        mesh = self.local_mesh()
+        assert mesh is not None
+        tri = mesh.indices.reshape(-1, 3)
+        edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+        return mesh.vertices, np.unique(edges, axis=0)
+
+
+@dataclass
+class KinematicBody:
+    """The PyBullet bodies of one actor's parts (and their mirrors).
+
+    After :meth:`set_pose`, ``world_pos`` (P, 3) and ``world_rot`` (P, 3, 3) hold the parts'
+    poses in the world frame.
+    """
+
+    client: int
+    parts: list[Part]
+    reflect: bool
+    mirror_darkening: float = 0.55
+    uids: list[int] = field(default_factory=list)
+    mirror_uids: list[int] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        samples = [part.sample_points() for part in self.parts]
+        self._point_part = np.concatenate(
+            [np.full(len(pts), i) for i, (pts, _) in enumerate(samples)])
+        self._points_local = np.concatenate([pts for pts, _ in samples])
+        offsets = np.cumsum([0] + [len(pts) for pts, _ in samples[:-1]])
+        self._edges = np.concatenate([e + o for (_, e), o in zip(samples, offsets, strict=True)])
+        for part in self.parts:
+            self.uids.append(self._create(part, mirrored=False))
+            if self.reflect:
+                self.mirror_uids.append(self._create(part, mirrored=True))
+        self.world_pos = np.zeros((len(self.parts), 3))
+        self.world_rot = np.tile(np.eye(3), (len(self.parts), 1, 1))
+
+    def _create(self, part: Part, mirrored: bool) -> int:
+        rgba = list(part.rgba)
+        if mirrored:
+            rgba = [c * self.mirror_darkening for c in rgba[:3]] + [1.0]
+        kw = dict(physicsClientId=self.client)
+        if part.kind == "box":
+            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=list(part.size), rgbaColor=rgba,
+                                      **kw)
+        else:
+            mesh = part.local_mesh()
+            assert mesh is not None
+            if mirrored:
+                mesh = mesh.mirrored()
+            vis = p.createVisualShape(p.GEOM_MESH, fileName=meshes.ObjCache.path(mesh),
+                                      rgbaColor=rgba, **kw)
+        col = -1
+        if part.collide and not mirrored:
+            if part.kind == "box":
+                col = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(part.size), **kw)
+            elif part.kind == "capsule":
+                col = p.createCollisionShape(p.GEOM_CAPSULE, radius=part.size[0],
+                                             height=part.size[1], **kw)
+            elif part.kind == "ellipsoid":
+                col = p.createCollisionShape(p.GEOM_SPHERE, radius=float(min(part.size)), **kw)
+        return p.createMultiBody(0.0, col, vis, [0.0, 0.0, HIDDEN_Z], **kw)
+
+    @property
+    def all_uids(self) -> list[int]:
+        return self.uids + self.mirror_uids
+
+    def set_pose(self, root_pos: np.ndarray, root_rot: np.ndarray, local_pos: np.ndarray,
+                 local_rot: np.ndarray) -> None:
+        """Place the parts: root frame (3,), (3, 3) in the world; parts (P, 3), (P, 3, 3)
+        in the root frame."""
+        self.world_pos = root_pos + local_pos @ root_rot.T
+        self.world_rot = root_rot @ local_rot
+        quats = matrix_to_quaternion(self.world_rot)
+        reset = p.resetBasePositionAndOrientation
+        for uid, pos, q in zip(self.uids, self.world_pos, quats, strict=True):
+            reset(uid, pos.tolist(), q.tolist(), physicsClientId=self.client)
+        if self.reflect:
+            mq = mirror_quaternion(quats)
+            for uid, pos, q in zip(self.mirror_uids, self.world_pos, mq, strict=True):
+                reset(uid, [pos[0], pos[1], -pos[2]], q.tolist(), physicsClientId=self.client)
+
+    def surface_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """World surface samples (K, 3) of all parts and the part index of each (K,)."""
+        pts = np.einsum("kij,kj->ki", self.world_rot[self._point_part], self._points_local)
+        return pts + self.world_pos[self._point_part], self._point_part
+
+    def above_water(self) -> tuple[np.ndarray, np.ndarray]:
+        """The body's surface above z = 0: points (K, 3) above the water plus the
+        waterline, where mesh edges cross the plane, and each point's part index."""
+        pts, part = self.surface_points()
+        above = pts[:, 2] >= 0.0
+        a, b = self._edges[:, 0], self._edges[:, 1]
+        cross = above[a] != above[b]
+        pa, pb = pts[a[cross]], pts[b[cross]]
+        t = (pa[:, 2] / (pa[:, 2] - pb[:, 2]))[:, None]
+        waterline = pa + t * (pb - pa)
+        waterline[:, 2] = 0.0
+        return (np.concatenate([pts[above], waterline]),
+                np.concatenate([part[above], part[a[cross]]]))
+
+    def set_visible(self, visible: bool) -> None:
+        """Move every part far below the field (or back, at the next :meth:`set_pose`)."""
+        if not visible:
+            for uid in self.all_uids:
+                p.resetBasePositionAndOrientation(uid, [0, 0, HIDDEN_Z], [0, 0, 0, 1],
+                                                  physicsClientId=self.client)

@@ -1,0 +1,167 @@
+"""PyBullet session set-up: a DIRECT client with the EGL renderer where it loads.
+
+Rendering goes through the ``eglRenderer`` plugin (hardware OpenGL API; Mesa llvmpipe on
+these machines). Where the plugin cannot load, the session falls back to TinyRenderer and
+warns once.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pkgutil
+import sys
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@contextlib.contextmanager
+def quiet_native_stdout() -> Iterator[None]:
+    """Silence what PyBullet's C code prints (build time, EGL driver banners),
+    which would otherwise mix with the command's own output."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        saved = [os.dup(1), os.dup(2)]
+    except OSError:  # no real stdout (some test runners): nothing to silence
+        yield
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        _libc_fflush()  # C stdio buffers what it printed: flush it into /dev/null
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        os.close(saved[0])
+        os.close(saved[1])
+        os.close(devnull)
+
+
+def _libc_fflush() -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):
+        pass
+
+
+with quiet_native_stdout():
+    import pybullet as p
+
+_warned_fallback = False
+
+
+@dataclass
+class BulletSession:
+    """One physics client and the renderer chosen for it."""
+
+    client: int
+    renderer: int
+    egl: bool
+
+    def close(self) -> None:
+        with quiet_native_stdout(), contextlib.suppress(p.error):
+            p.disconnect(self.client)
+
+
+def connect(time_step: float, use_egl: bool = True) -> BulletSession:
+    """A DIRECT client with a fixed time step (s) and, where possible, the EGL plugin."""
+    with quiet_native_stdout():
+        client = p.connect(p.DIRECT)
+        p.setTimeStep(time_step, physicsClientId=client)
+        p.setGravity(0, 0, -9.81, physicsClientId=client)
+        egl = False
+        if use_egl:
+            loader = pkgutil.get_loader("eglRenderer")
+            if loader is not None:
+                plugin = p.loadPlugin(loader.get_filename(), "_eglRendererPlugin",
+                                      physicsClientId=client)
+                egl = plugin >= 0
+    renderer = p.ER_BULLET_HARDWARE_OPENGL if egl else p.ER_TINY_RENDERER
+    return BulletSession(client=client, renderer=renderer, egl=egl)
+
+
+def warn_tiny_renderer() -> None:
+    """Say once per process that rendering fell back to TinyRenderer."""
+    global _warned_fallback
+    if not _warned_fallback:
+        warnings.warn("paddysim: the EGL renderer plugin could not load; rendering falls back "
+                      "to TinyRenderer (software, slower, no transparency)", stacklevel=3)
+        _warned_fallback = True
+
+
+def mirror_quaternion(quat: np.ndarray) -> np.ndarray:
+    """Quaternion(s) (..., 4) xyzw of M R M, M = diag(1, 1, -1): a pose seen in the water.
+
+    Reflecting a rotation through the plane z = 0 gives a proper rotation about the axis
+    (-ax, -ay, az), i.e. quaternion (-x, -y, z, w).
+    """
+    out = np.array(quat, dtype=float, copy=True)
+    out[..., 0] *= -1.0
+    out[..., 1] *= -1.0
+    return out
+
+
+def matrix_to_quaternion(rot: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) to quaternions (..., 4) in PyBullet's xyzw order."""
+    rot = np.asarray(rot, dtype=float)
+    m = rot.reshape(-1, 3, 3)
+    quats = np.empty((m.shape[0], 4))
+    tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
+    for i in range(m.shape[0]):  # tiny counts (parts of one body); branchy, clear
+        r = m[i]
+        if tr[i] > 0:
+            s = np.sqrt(tr[i] + 1.0) * 2
+            quats[i] = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s,
+                        (r[1, 0] - r[0, 1]) / s, 0.25 * s]
+        elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
+            s = np.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2]) * 2
+            quats[i] = [0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s,
+                        (r[2, 1] - r[1, 2]) / s]
+        elif r[1, 1] > r[2, 2]:
+            s = np.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2]) * 2
+            quats[i] = [(r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s,
+                        (r[0, 2] - r[2, 0]) / s]
+        else:
+            s = np.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1]) * 2
+            quats[i] = [(r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s,
+                        (r[1, 0] - r[0, 1]) / s]
+    return quats.reshape(rot.shape[:-2] + (4,))
+
+
+def rot_z(yaw: float) -> np.ndarray:
+    """3x3 rotation about z by ``yaw`` radians."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rot_y(pitch: float) -> np.ndarray:
+    """3x3 rotation about y by ``pitch`` radians (positive tips +x towards -z)."""
+    c, s = np.cos(pitch), np.sin(pitch)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_x(roll: float) -> np.ndarray:
+    """3x3 rotation about x by ``roll`` radians."""
+    c, s = np.cos(roll), np.sin(roll)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def align_z_to(direction: np.ndarray) -> np.ndarray:
+    """A rotation (3, 3) taking the local z axis onto ``direction`` (any length > 0)."""
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    z = np.array([0.0, 0.0, 1.0])
+    v = np.cross(z, d)
+    c = float(np.dot(z, d))
+    if np.linalg.norm(v) < 1e-9:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + vx + vx @ vx * (1.0 / (1.0 + c))

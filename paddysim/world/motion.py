@@ -1,0 +1,138 @@
+"""Motion scripts: how an actor's root moves and which posture it holds, step by step.
+
+A script is a list of steps, run in order, in field coordinates (m, rad):
+
+- ``("walk_to", (x, y), speed)`` — walk (or wade) to a point at ``speed`` m/s;
+- ``("hold", posture, seconds)`` — stay in place in a posture (``pause`` = ``stand``);
+- ``("turn_to", heading, seconds)`` — turn on the spot to a heading;
+- ``("wander", radius, seconds, speed)`` — random waypoints within ``radius`` m of where
+  the step began, drawn from the actor's seeded generator;
+- ``("follow", actor_id, distance, seconds, speed)`` — walk behind another actor.
+
+After the last step the actor holds its last posture.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+TURN_RATE = 2.0  # rad/s
+ACCEL = 1.5  # m/s^2
+
+
+def wrap(angle: float) -> float:
+    """Angle wrapped to (-pi, pi]."""
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+
+
+@dataclass
+class Motion:
+    """Root state (x, y m; heading rad; speed m/s) driven by a script."""
+
+    x: float
+    y: float
+    heading: float
+    steps: list[tuple]
+    rng: np.random.Generator
+    rest_posture: str = "stand"
+    speed: float = 0.0
+    posture: str = "stand"
+    step_index: int = 0
+    _elapsed: float = 0.0
+    _wander_goal: np.ndarray | None = None
+    _wander_centre: np.ndarray | None = None
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    distance_walked: float = 0.0
+
+    @property
+    def xy(self) -> np.ndarray:
+        return np.array([self.x, self.y])
+
+    @property
+    def done(self) -> bool:
+        return self.step_index >= len(self.steps)
+
+    def _advance(self) -> None:
+        self.step_index += 1
+        self._elapsed = 0.0
+        self._wander_goal = self._wander_centre = None
+
+    def _walk_towards(self, goal: np.ndarray, speed: float, dt: float,
+                      stop_radius: float = 0.05) -> bool:
+        """Move towards ``goal``; True when it is reached."""
+        d = goal - self.xy
+        dist = float(np.hypot(*d))
+        if dist < stop_radius:
+            self.speed = 0.0
+            return True
+        want = np.arctan2(d[1], d[0])
+        dh = wrap(want - self.heading)
+        self.heading = wrap(self.heading + np.clip(dh, -TURN_RATE * dt, TURN_RATE * dt))
+        target = speed if abs(dh) < 1.2 else 0.2 * speed  # slow while turning sharply
+        self.speed += float(np.clip(target - self.speed, -ACCEL * dt, ACCEL * dt))
+        step = min(self.speed * dt, dist)
+        self.x += step * np.cos(self.heading)
+        self.y += step * np.sin(self.heading)
+        self.distance_walked += step
+        self.posture = "walk"
+        return False
+
+    def step(self, dt: float, positions: Callable[[int], np.ndarray | None]) -> None:
+        """Advance ``dt`` seconds; ``positions(actor_id)`` gives other actors' (x, y)."""
+        before = self.xy
+        self._run(dt, positions)
+        self.velocity = (self.xy - before) / dt
+
+    def _run(self, dt: float, positions: Callable[[int], np.ndarray | None]) -> None:
+        if self.done:
+            self.speed = 0.0
+            if self.posture == "walk":
+                self.posture = self.rest_posture
+            return
+        kind, *args = self.steps[self.step_index]
+        self._elapsed += dt
+        if kind == "walk_to":
+            if self._walk_towards(np.asarray(args[0], float), args[1], dt):
+                self.posture = self.rest_posture
+                self._advance()
+        elif kind == "hold":
+            self.speed, self.posture = 0.0, args[0]
+            if self._elapsed >= args[1]:
+                self._advance()
+        elif kind == "turn_to":
+            self.speed = 0.0
+            self.posture = self.rest_posture
+            dh = wrap(args[0] - self.heading)
+            self.heading = wrap(self.heading + np.clip(dh, -TURN_RATE * dt, TURN_RATE * dt))
+            if self._elapsed >= args[1] and abs(dh) < 1e-3:
+                self._advance()
+        elif kind == "wander":
+            radius, seconds, speed = args
+            if self._wander_centre is None:
+                self._wander_centre = self.xy
+            if self._wander_goal is None:
+                ang, r = self.rng.uniform(0, 2 * np.pi), radius * np.sqrt(self.rng.random())
+                self._wander_goal = self._wander_centre + r * np.array([np.cos(ang), np.sin(ang)])
+            if self._walk_towards(self._wander_goal, speed, dt, stop_radius=0.15):
+                self._wander_goal = None
+            if self._elapsed >= seconds:
+                self.posture = self.rest_posture
+                self._advance()
+        elif kind == "follow":
+            target_id, distance, seconds, speed = args
+            target = positions(target_id)
+            if target is not None:
+                d = target - self.xy
+                gap = float(np.hypot(*d))
+                if gap > distance:
+                    goal = target - d / max(gap, 1e-6) * distance
+                    self._walk_towards(goal, speed, dt, stop_radius=0.02)
+                else:
+                    self.speed, self.posture = 0.0, self.rest_posture
+            if self._elapsed >= seconds:
+                self._advance()
+        else:  # validated by the scenario schema; never reached
+            raise ValueError(f"unknown motion step {kind!r}")

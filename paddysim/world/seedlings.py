@@ -1,0 +1,51 @@
+"""Rice seedling meshes per field tile, at two levels of detail.
+
+A hill (a clump of seedlings) is 3 crossed blades (detailed) or one blade (coarse); each
+blade is a double-sided triangle. A tile holds every hill of a ``tile`` x ``tile`` m patch
+of rows in one mesh, so that the renderer's cost — per draw call, not per triangle — stays
+low. Tiles share a few prototype meshes (instancing), so building a 50 m field is quick.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from paddysim.world.meshes import Mesh
+
+ROW_SPACING = 0.30  # m between rows
+HILL_SPACING = 0.15  # m between hills along a row
+
+
+def tile_mesh(rng: np.random.Generator, tile: tuple[float, float], height: tuple[float, float],
+              blades: int) -> Mesh:
+    """All hills of one ``tile`` = (x, y) m patch (origin at its south-west corner),
+    ``blades`` per hill.
+
+    Heights are uniform in ``height`` (m); blades lean randomly by up to ~25 degrees.
+    """
+    xs = np.arange(HILL_SPACING / 2, tile[0], HILL_SPACING)
+    ys = np.arange(ROW_SPACING / 2, tile[1] - 1e-6, ROW_SPACING)
+    gx, gy = np.meshgrid(xs, ys)
+    base = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    base += rng.normal(0.0, 0.012, base.shape)  # transplanting is not perfectly regular
+    n = len(base) * blades
+    roots = np.repeat(base, blades, axis=0)
+    h = rng.uniform(*height, n)
+    az = rng.uniform(0, np.pi, n) if blades == 1 else \
+        (np.tile(np.arange(blades) * np.pi / blades, len(base)) + rng.uniform(0, 0.6, n))
+    lean = rng.uniform(-0.45, 0.45, n)
+    half_w = 0.018 + 0.01 * rng.random(n)
+    dx, dy = np.cos(az), np.sin(az)
+    tip = np.stack([roots[:, 0] + lean * h * dy, roots[:, 1] - lean * h * dx, h], axis=1)
+    left = np.stack([roots[:, 0] - half_w * dx, roots[:, 1] - half_w * dy, np.zeros(n)], 1)
+    right = np.stack([roots[:, 0] + half_w * dx, roots[:, 1] + half_w * dy, np.zeros(n)], 1)
+    # the base sits a little under water so that no gap shows at the waterline
+    left[:, 2] = right[:, 2] = -0.02
+    verts = np.stack([left, right, tip], axis=1)  # (n, 3, 3)
+    normal = np.stack([dy, -dx, np.full(n, 0.35)], axis=1)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    front = verts.reshape(-1, 3)
+    back = verts[:, ::-1].reshape(-1, 3)
+    normals = np.concatenate([np.repeat(normal, 3, 0), np.repeat(-normal * [1, 1, -1], 3, 0)])
+    vertices = np.concatenate([front, back])
+    return Mesh(vertices, normals, np.arange(len(vertices), dtype=np.int64))

@@ -1,0 +1,248 @@
+"""The world: field, transplanter on its path, actors, camera — stepped at a fixed dt.
+
+``World.step`` advances everything in numpy (vehicle, GPS, controller, actors); PyBullet
+bodies are posed only by ``sync`` — before a render or a collision query — so stepping
+without a camera costs microseconds. All randomness comes from the scenario's seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from paddysim.camera import Camera, CameraConfig, Frame
+from paddysim.rng import stream
+from paddysim.scenario import Scenario
+from paddysim.world.actor import Actor, make_actor
+from paddysim.world.body import KinematicBody
+from paddysim.world.bullet import (
+    BulletSession,
+    connect,
+    p,
+    quiet_native_stdout,
+    rot_z,
+    warn_tiny_renderer,
+)
+from paddysim.world.field import Field, FieldConfig
+from paddysim.world.gps import RtkGps
+from paddysim.world.motion import Motion
+from paddysim.world.path import PurePursuit, boustrophedon
+from paddysim.world.transplanter import WHEELBASE, Transplanter, VehicleState, build_parts
+
+PASS_WIDTH = 1.2  # m: 4 rows x 0.30 m
+
+
+@dataclass
+class MachineStatus:
+    """What the machine knows of itself: arc length along the path (m), signed
+    cross-track error (m, + = left), whether the path is done."""
+
+    s: float
+    cross_track: float
+    on_straight: bool
+    finished: bool
+
+
+class World:
+    """A live simulation of one scenario."""
+
+    def __init__(self, scenario: Scenario, render: bool = True, use_egl: bool = True) -> None:
+        with quiet_native_stdout():  # the EGL plugin prints driver banners while loading
+            self._build(scenario, render, use_egl)
+        if use_egl and not self.session.egl:
+            warn_tiny_renderer()
+
+    def _build(self, scenario: Scenario, render: bool, use_egl: bool) -> None:
+        d = scenario.data
+        self.scenario = scenario
+        self.dt = float(d["time_step"])
+        self.t = 0.0
+        self.session: BulletSession = connect(self.dt, use_egl=use_egl)
+        cid = self.session.client
+        seed = scenario.seed
+        tp = d["transplanter"]
+        self.path = boustrophedon(np.array([tp["margin"], tp["margin"]]), tp["row_length"],
+                                  PASS_WIDTH, tp["passes"])
+        start_pass = min(tp["start_pass"], tp["passes"] - 1)
+        s0 = float(self.path.pass_start[start_pass] + min(tp["start_along"],
+                                                          tp["row_length"] - 0.1))
+        start_xy, start_yaw = self.path.point_at(s0), self.path.heading_at(s0)
+        self.start_xy, self.start_yaw = start_xy, start_yaw
+        self.target_speed = float(tp["speed"])
+        gps_cfg = tp["gps"]
+        gps = RtkGps(stream(seed, "gps"), sigma=gps_cfg["sigma"], rate=gps_cfg["rate"],
+                     heading_sigma=gps_cfg["heading_sigma"], dropout=gps_cfg["dropout"])
+        self.machine = Transplanter(VehicleState(*start_xy, start_yaw, speed=self.target_speed),
+                                    gps, stream(seed, "slip"), slip_long=tp["slip"])
+        self.follower = PurePursuit(self.path, WHEELBASE, lookahead=tp["lookahead"], s=s0)
+        self.lateral_offset = 0.0
+        reflect = bool(d["field"]["reflections"])
+        fd = d["field"]
+        self.field_cfg = FieldConfig(size=tuple(fd["size"]), water_rgb=tuple(fd["water_rgb"]),
+                                     turbidity=fd["turbidity"],
+                                     seedling_height=tuple(fd["seedling_height"]),
+                                     seedling_rgb=tuple(fd["seedling_rgb"]))
+        self.field = Field(cid, self.field_cfg, stream(seed, "field"),
+                           self._planted_regions(start_pass, s0))
+        parts, self._machine_pos, self._machine_rot = build_parts()
+        self.machine_body = KinematicBody(cid, parts, reflect=reflect)
+        self.actors: list[Actor] = []
+        looks_rng = stream(seed, "looks")
+        for spec in d["actors"]:
+            motion = self._motion(spec, stream(seed, f"actor-{spec['id']}"))
+            overrides = {k: spec[k] for k in ("height", "hat", "shoulder") if spec[k] is not None}
+            self.actors.append(make_actor(cid, spec["id"], spec["kind"], motion, looks_rng,
+                                          reflect, overrides))
+        self._by_id = {a.actor_id: a for a in self.actors}
+        self._uid_to_actor = self._uid_lookup()
+        cam = d["camera"]
+        self.camera_cfg = CameraConfig(width=cam["width"], height=cam["height"],
+                                       hfov_deg=cam["hfov_deg"], mount_height=cam["mount_height"],
+                                       pitch_deg=cam["pitch_deg"], rate=cam["rate"])
+        self.camera = Camera(cid, self.session.renderer, self.camera_cfg, self.field.water_uid,
+                             ripples=bool(fd["ripples"]) and reflect,
+                             light_direction=tuple(d["sun"]["direction"])) if render else None
+        self.frame_index = 0
+        self.collided = False
+
+    # --- construction helpers -------------------------------------------------------
+    def to_field(self, ahead_left: list[float]) -> np.ndarray:
+        """Scenario coordinates ([ahead, left] m from the machine's start) → field (x, y)."""
+        return self.start_xy + rot_z(self.start_yaw)[:2, :2] @ np.asarray(ahead_left, float)
+
+    def _motion(self, spec: dict, rng: np.random.Generator) -> Motion:
+        steps: list[tuple] = []
+        for st in spec["script"]:
+            if st["walk_to"] is not None:
+                steps.append(("walk_to", self.to_field(st["walk_to"]), st["speed"] or
+                              (0.9 if spec["kind"] == "farmer" else 0.7)))
+            elif st["pause"] is not None:
+                steps.append(("hold", st["posture"] or "stand", st["pause"]))
+            elif st["posture"] is not None:
+                steps.append(("hold", st["posture"], st["for"] or 0.0))
+            elif st["turn_to"] is not None:
+                steps.append(("turn_to", self.start_yaw + np.radians(st["turn_to"]),
+                              st["for"] or 0.0))
+            elif st["wander"] is not None:
+                w = st["wander"]
+                steps.append(("wander", w["radius"], w["for"], w["speed"]))
+            elif st["follow"] is not None:
+                f = st["follow"]
+                steps.append(("follow", f["actor"], f["distance"], f["for"], f["speed"]))
+        x, y = self.to_field(spec["start"])
+        posture = spec["posture"] or "stand"
+        return Motion(x, y, self.start_yaw + np.radians(spec["heading"]), steps, rng,
+                      posture=posture)
+
+    def _planted_regions(self, start_pass: int, s0: float) -> list[tuple[float, ...]]:
+        tp = self.scenario.data["transplanter"]
+        m, length = tp["margin"], tp["row_length"]
+        regions = []
+        if start_pass > 0:
+            regions.append((m, m - PASS_WIDTH / 2, m + length,
+                            m - PASS_WIDTH / 2 + start_pass * PASS_WIDTH))
+        along = s0 - self.path.pass_start[start_pass] - 2.0  # behind the planting unit
+        if along > 6.0:
+            y0 = m - PASS_WIDTH / 2 + start_pass * PASS_WIDTH
+            if start_pass % 2 == 0:
+                regions.append((m, y0, m + along, y0 + PASS_WIDTH))
+            else:
+                regions.append((m + length - along, y0, m + length, y0 + PASS_WIDTH))
+        return regions
+
+    def _uid_lookup(self) -> np.ndarray:
+        """uid → actor index (-1 for anything else), for the segmentation mask."""
+        uids = [u for a in self.actors for u in a.body.uids]
+        lut = np.full(max([*uids, self.field.water_uid, 0]) + 2, -1, dtype=np.int32)
+        for i, actor in enumerate(self.actors):
+            lut[actor.body.uids] = i
+        return lut
+
+    # --- stepping ---------------------------------------------------------------------
+    def actor(self, actor_id: int) -> Actor | None:
+        return self._by_id.get(actor_id)
+
+    def _position_of(self, actor_id: int) -> np.ndarray | None:
+        a = self._by_id.get(actor_id)
+        return None if a is None else a.motion.xy
+
+    def status(self) -> MachineStatus:
+        s, cross = self.path.project(self.machine.state.xy, self.follower.s)
+        i = int(np.clip(np.searchsorted(self.path.s, s), 0, len(self.path.s) - 1))
+        return MachineStatus(s, cross, bool(self.path.straight[i]),
+                             s >= self.path.length - 0.05)
+
+    def step(self, target_speed: float | None = None) -> None:
+        """Advance one fixed time step: controller, vehicle, GPS, actors."""
+        speed = self.target_speed if target_speed is None else target_speed
+        if self.follower.s >= self.path.length - 0.3:
+            speed = 0.0
+        steer = self.follower.steer(self.machine.est_xy, self.machine.est_yaw,
+                                    self.lateral_offset)
+        self.machine.step(self.dt, speed, steer)
+        for actor in self.actors:
+            actor.step(self.dt, self._position_of)
+        self.t += self.dt
+
+    def sync(self) -> None:
+        """Pose every PyBullet body for the current state."""
+        st = self.machine.state
+        self.machine_body.set_pose(np.array([st.x, st.y, 0.0]), st.rotation(),
+                                   self._machine_pos, self._machine_rot)
+        for actor in self.actors:
+            actor.sync()
+
+    def camera_pose(self) -> np.ndarray:
+        assert self.camera is not None
+        return self.camera.pose(self.machine.state.xy, self.machine.state.yaw)
+
+    def render(self) -> Frame:
+        """Sync the bodies and render the camera frame for the current time."""
+        if self.camera is None:
+            raise RuntimeError("this world was built with render=False")
+        self.sync()
+        pose = self.camera_pose()
+        self.field.update_lod(pose[:2, 3], self.machine.state.yaw)
+        frame = self.camera.render(self.frame_index, self.t, pose)
+        self.frame_index += 1
+        return frame
+
+    @property
+    def uid_to_actor(self) -> np.ndarray:
+        return self._uid_to_actor
+
+    def min_distances(self, query_radius: float = 3.0) -> np.ndarray:
+        """Closest distance (m) between the machine's body and each actor's body; actors
+        farther than ``query_radius`` m beyond their bounding radius get a centre-based
+        estimate (no PyBullet query)."""
+        st = self.machine.state
+        centre = st.xy + rot_z(st.yaw)[:2, :2] @ np.array([0.4, 0.0])
+        out = np.empty(len(self.actors))
+        synced = False
+        for i, actor in enumerate(self.actors):
+            approx = float(np.hypot(*(actor.motion.xy - centre))) - 1.7 - actor.radius
+            if approx > query_radius:
+                out[i] = approx
+                continue
+            if not synced:
+                self.sync()
+                synced = True
+            best = np.inf
+            for mu in self.machine_body.uids:
+                for au in actor.body.uids:
+                    pts = p.getClosestPoints(mu, au, query_radius + 1.0,
+                                             physicsClientId=self.session.client)
+                    for pt in pts:
+                        best = min(best, pt[8])
+            out[i] = max(best, 0.0) if np.isfinite(best) else approx
+        return out
+
+    def close(self) -> None:
+        self.session.close()
+
+    def __enter__(self) -> World:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

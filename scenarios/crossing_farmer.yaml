@@ -1,0 +1,16 @@
+description: A farmer wades across the machine's path about 8 m ahead while it drives.
+seed: 7
+duration: 12.0
+tags: [ci]
+camera: {rate: 10}
+transplanter: {speed: 0.7, start_pass: 8, start_along: 10.0}
+actors:
+  - kind: farmer
+    height: 1.7
+    hat: true
+    start: [11.0, -5.0]
+    heading: 90
+    script:
+      - walk_to: [11.0, 5.0]
+        speed: 0.9
+      - pause: 2.0
