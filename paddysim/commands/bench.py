@@ -1,7 +1,22 @@
-"""Placeholder sub-command module (to be written)."""
+"""`paddysim bench sim|loop|env|sweep [--json OUT]`: benchmarks that print JSON."""
+
+from __future__ import annotations
 
 import argparse
+import importlib
+
+BENCHMARKS = {
+    "sim": "paddysim.bench.sim",
+}
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add this module's sub-command to ``paddysim``."""
+    p = subparsers.add_parser("bench", help="benchmarks that print JSON")
+    p.add_argument("kind", choices=sorted(BENCHMARKS))
+    p.add_argument("--json", dest="json_out", default=None, help="also write the JSON here")
+    p.add_argument("--repeats", type=int, default=None, help="timed repetitions")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    return importlib.import_module(BENCHMARKS[args.kind]).main(args)

@@ -131,8 +131,8 @@ class _Validator:
 
     def value(self, v: Any, spec: Field, path: tuple) -> Any:
         kind = spec.kind
-        if v is None and not spec.required and not isinstance(kind, dict):
-            return spec.default
+        if v is None and not spec.required and (spec.absent_none or not isinstance(kind, dict)):
+            return None if spec.absent_none else spec.default
         if isinstance(kind, dict):
             return self.mapping(v, kind, path)
         if isinstance(kind, tuple) and kind[0] == "list":

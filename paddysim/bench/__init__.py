@@ -1,0 +1,1 @@
+"""Benchmarks that print JSON (``paddysim bench KIND``): medians measured in one run."""

@@ -1,0 +1,22 @@
+description: Two farmers wade across in opposite directions and pass each other, one hiding the other.
+seed: 11
+duration: 14.0
+tags: [ci]
+transplanter: {speed: 0.5, start_pass: 8, start_along: 10.0}
+actors:
+  - kind: farmer
+    height: 1.65
+    hat: true
+    start: [12.0, 5.5]
+    heading: -90
+    script:
+      - walk_to: [12.0, -5.5]
+        speed: 0.8
+  - kind: farmer
+    height: 1.78
+    hat: false
+    start: [15.0, -6.0]
+    heading: 90
+    script:
+      - walk_to: [15.0, 6.0]
+        speed: 0.9
