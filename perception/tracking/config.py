@@ -1,0 +1,56 @@
+"""Tracker parameters; the defaults are the reference application's (deep_sort_app.py).
+
+Choices where the reference is ambiguous (documented in docs and the CLI help):
+``max_age`` = 30 as in the deep SORT paper (A_max = 30; the reference code's Tracker
+default moved to 70 later) and ``nn_budget`` = None (deep_sort_app.py's default; its
+README's example command passes 100).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from perception.tracking.ground_projection import CameraModel
+
+
+@dataclass
+class TrackerConfig:
+    """Parameters of :class:`perception.tracking.Tracker`.
+
+    Attributes:
+        min_confidence: detections scoring below are dropped (pre-processing).
+        nms_max_overlap: NMS threshold, 1.0 = no suppression (pre-processing).
+        min_detection_height: detections lower than this (px) are dropped (pre-processing).
+        max_cosine_distance: appearance gate of the matching cascade.
+        nn_budget: gallery size per track, ``None`` = unbounded.
+        max_age: misses after which a confirmed track is deleted; also the cascade depth.
+        n_init: hits for a tentative track to be confirmed.
+        max_iou_distance: gate ``1 - IoU`` of the IoU matching stage.
+        lambda_motion: λ of the paper's Eq. 7, cost = λ·d_Mahalanobis + (1 − λ)·d_cosine in
+            the cascade (both gates still apply); 0 = the reference.
+        camera: calibration for ``TrackOutput.ground_xy`` (overridable per ``update``).
+        blas_threads: once, at construction, limit numpy/scipy's BLAS to this many threads
+            (process-wide; small matrices lose badly to thread contention); None = leave.
+    """
+
+    min_confidence: float = 0.8
+    nms_max_overlap: float = 1.0
+    min_detection_height: float = 0.0
+    max_cosine_distance: float = 0.2
+    nn_budget: int | None = None
+    max_age: int = 30
+    n_init: int = 3
+    max_iou_distance: float = 0.7
+    lambda_motion: float = 0.0
+    camera: CameraModel | None = None
+    blas_threads: int | None = 1
+
+    def __post_init__(self) -> None:
+        if self.max_age < 1:
+            raise ValueError(f"max_age must be >= 1, got {self.max_age}")
+        if self.n_init < 1:
+            raise ValueError(f"n_init must be >= 1, got {self.n_init}")
+        if self.nn_budget is not None and self.nn_budget < 1:
+            raise ValueError(f"nn_budget must be >= 1 or None, got {self.nn_budget}")
+        if not 0.0 <= self.lambda_motion <= 1.0:
+            raise ValueError(f"lambda_motion must be in [0, 1], got {self.lambda_motion}")
