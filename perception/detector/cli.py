@@ -1,7 +1,92 @@
-"""Sub-commands of this package (placeholder until written)."""
+"""Sub-commands of :mod:`perception.detector`: ``train``, ``anchors`` and ``export onnx``.
+
+(``perception bench detector`` is dispatched by perception/cli.py to bench.main.)
+"""
+
+from __future__ import annotations
 
 import argparse
+import json
+import sys
+
+from perception.detector.configs import CONFIGS, DEFAULT_CONFIG
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this package's sub-commands to ``perception``."""
+    tr = subparsers.add_parser("train", help="train a detector with the paper's recipe")
+    tr.add_argument("--data", required=True, help="dataset folder (dataset.yaml, images/, labels/ or voc/)")
+    tr.add_argument("--config", default=DEFAULT_CONFIG, choices=sorted(CONFIGS))
+    tr.add_argument("--out", required=True, help="output folder (best.pt, last.pt, history.csv, loss.png)")
+    tr.add_argument("--epochs", type=int, default=50, help="maximum epochs (early stopping ends sooner)")
+    tr.add_argument("--batch-size", type=int, default=2, help="images per step (the paper: 2)")
+    tr.add_argument("--img-size", type=int, default=None, help="input side in px, multiple of 32 (default 416)")
+    tr.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate at the start")
+    tr.add_argument("--workers", type=int, default=0, help="data-loading worker processes")
+    tr.add_argument("--max-images", type=int, default=None, help="use only this many images")
+    tr.add_argument("--max-batches", type=int, default=None, help="cap on batches per epoch (smoke tests)")
+    tr.add_argument("--init", default=None, help="weights file to start from (transfer learning)")
+    tr.add_argument("--anchors", choices=("kmeans", "config"), default="kmeans",
+                    help="k-means over the training labels, or the config's defaults")
+    tr.add_argument("--threads", type=int, default=2, help="torch threads")
+    tr.add_argument("--no-resume", action="store_true", help="ignore OUT/last.pt and start over")
+    tr.add_argument("--quiet", action="store_true", help="no progress output")
+    tr.set_defaults(func=_train)
+
+    an = subparsers.add_parser("anchors", help="k-means (1 - IoU) anchors of a dataset")
+    an.add_argument("dataset", help="dataset folder")
+    an.add_argument("--k", type=int, default=6, help="number of anchors (6: improved, 9: standard)")
+    an.add_argument("--img-size", type=int, default=416, help="letterboxed input side in px")
+    an.add_argument("--seed", type=int, default=0)
+    an.set_defaults(func=_anchors)
+
+    ex = subparsers.add_parser("export", help="export a detector")
+    ex_sub = ex.add_subparsers(dest="format", required=True)
+    onnx = ex_sub.add_parser("onnx", help="ONNX (needs onnx; onnxruntime to run it)")
+    onnx.add_argument("--weights", required=True)
+    onnx.add_argument("--out", required=True)
+    onnx.add_argument("--img-size", type=int, default=None)
+    onnx.add_argument("--opset", type=int, default=17)
+    onnx.set_defaults(func=_export_onnx)
+
+
+def _train(args: argparse.Namespace) -> int:
+    from perception.detector.train import train
+
+    summary = train(
+        args.data, args.config, args.out, epochs=args.epochs, batch_size=args.batch_size,
+        img_size=args.img_size, lr=args.lr, workers=args.workers, max_images=args.max_images,
+        max_batches=args.max_batches, init=args.init, anchors=args.anchors, threads=args.threads,
+        resume=not args.no_resume, quiet=args.quiet,
+    )
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+def _anchors(args: argparse.Namespace) -> int:
+    from perception.detector.anchors import kmeans_anchors, split_by_scale
+    from perception.detector.datasets import letterboxed_sizes, read_dataset
+    from perception.errors import InputError
+
+    spec = read_dataset(args.dataset)
+    wh = letterboxed_sizes(list(spec.samples), spec.names, args.img_size)
+    if args.k < 1 or len(wh) < args.k:
+        raise InputError(f"{args.dataset}: --k {args.k} needs at least that many labelled boxes; found {len(wh)}.")
+    centres, mean_iou = kmeans_anchors(wh, k=args.k, seed=args.seed)
+    print(f"{len(wh)} boxes, letterboxed to {args.img_size} px; k = {args.k}; mean best IoU {mean_iou:.4f}")
+    if args.k % 3 == 0:
+        for s, group in enumerate(split_by_scale(centres, args.k // 3)):
+            grid = args.img_size // (32 >> s)
+            print(f"scale {grid}x{grid}: " + "  ".join(f"{w:.0f}x{h:.0f}" for w, h in group))
+    else:
+        print("anchors: " + "  ".join(f"{w:.0f}x{h:.0f}" for w, h in centres))
+    sys.stdout.flush()
+    return 0
+
+
+def _export_onnx(args: argparse.Namespace) -> int:
+    from perception.detector.export import export_onnx
+
+    out = export_onnx(args.weights, args.out, args.img_size, args.opset)
+    print(out)
+    return 0

@@ -1,0 +1,186 @@
+"""Detection datasets in LabelImg's two formats: YOLO txt and Pascal VOC XML.
+
+Layout::
+
+    DIR/dataset.yaml        names: [person, water_buffalo]; optional split (train
+                            fraction, default 0.65) and seed (default 0)
+    DIR/images/*.jpg|png
+    DIR/labels/<stem>.txt   YOLO: "class cx cy w h" per line, normalised to [0, 1]
+    DIR/voc/<stem>.xml      or DIR/Annotations/<stem>.xml: Pascal VOC boxes in pixels
+
+YOLO labels win when both exist for an image; an image with no label file has no objects.
+Boxes come out as float32 ``(N, 5)`` rows ``class, x1, y1, x2, y2`` in original pixels.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+import yaml
+
+from perception.errors import InputError
+
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
+VOC_DIRS = ("voc", "Annotations")
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One labelled image: its path and its label file (or ``None``)."""
+
+    image: Path
+    label: Path | None
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """What ``dataset.yaml`` says plus the samples found on disk."""
+
+    root: Path
+    names: tuple[str, ...]
+    split: float
+    seed: int
+    samples: tuple[Sample, ...]
+
+
+def _norm_name(name: str) -> str:
+    return name.strip().lower().replace(" ", "_").replace("-", "_")
+
+
+def read_dataset(root: str | Path) -> DatasetSpec:
+    """Read ``root/dataset.yaml`` and pair every image with its label file."""
+    root = Path(root)
+    meta_path = root / "dataset.yaml"
+    if not meta_path.is_file():
+        raise InputError(f"{meta_path}: dataset description not found (expected keys 'names', optional 'split', 'seed').")
+    try:
+        meta = yaml.safe_load(meta_path.read_text()) or {}
+    except yaml.YAMLError as err:
+        raise InputError(f"{meta_path}: not valid YAML ({str(err).splitlines()[0]}).") from None
+    names = meta.get("names") if isinstance(meta, dict) else None
+    if isinstance(names, dict):  # {0: person, 1: water_buffalo}
+        names = [names[k] for k in sorted(names)]
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise InputError(f"{meta_path}: field 'names' must be a list of class names, e.g. [person, water_buffalo].")
+    split = meta.get("split", 0.65)
+    if not isinstance(split, int | float) or not 0.0 < float(split) < 1.0:
+        raise InputError(f"{meta_path}: field 'split' must be the training fraction in (0, 1), got {split!r}.")
+    seed = meta.get("seed", 0)
+    if not isinstance(seed, int):
+        raise InputError(f"{meta_path}: field 'seed' must be an integer, got {seed!r}.")
+    image_dir = root / "images"
+    images = sorted(p for p in image_dir.glob("*") if p.suffix.lower() in IMAGE_SUFFIXES) if image_dir.is_dir() else []
+    if not images:
+        raise InputError(f"{image_dir}: no images (*.jpg, *.png) found.")
+    label_dirs = [root / "labels"] + [root / d for d in VOC_DIRS]
+    if not any(d.is_dir() for d in label_dirs):
+        raise InputError(f"{root}: no labels/ (YOLO txt) or voc/ / Annotations/ (VOC XML) folder.")
+    samples = []
+    for img in images:
+        label = None
+        for d, suffix in ((label_dirs[0], ".txt"), (label_dirs[1], ".xml"), (label_dirs[2], ".xml")):
+            if (d / f"{img.stem}{suffix}").is_file():
+                label = d / f"{img.stem}{suffix}"
+                break
+        samples.append(Sample(img, label))
+    return DatasetSpec(root, tuple(names), float(split), seed, tuple(samples))
+
+
+def read_yolo_labels(path: Path, width: int, height: int, num_classes: int) -> np.ndarray:
+    """YOLO txt → ``(N, 5)`` ``class, x1, y1, x2, y2`` in pixels of a ``width × height`` image."""
+    rows = []
+    for lineno, line in enumerate(path.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        parts = line.split()
+        try:
+            cls, cx, cy, w, h = int(parts[0]), *map(float, parts[1:5])
+        except (ValueError, IndexError):
+            raise InputError(f"{path}: line {lineno} should be 'class cx cy w h', got {line!r}.") from None
+        if not 0 <= cls < num_classes:
+            raise InputError(f"{path}: line {lineno}: class {cls} is outside 0..{num_classes - 1}.")
+        rows.append([cls, (cx - w / 2) * width, (cy - h / 2) * height, (cx + w / 2) * width, (cy + h / 2) * height])
+    return np.array(rows, dtype=np.float32).reshape(-1, 5)
+
+
+def read_voc_labels(path: Path, names: tuple[str, ...]) -> np.ndarray:
+    """Pascal VOC XML → ``(N, 5)`` ``class, x1, y1, x2, y2`` in pixels (unknown names skipped)."""
+    try:
+        tree = ET.parse(path)
+    except ET.ParseError as err:
+        raise InputError(f"{path}: not valid XML ({err}).") from None
+    index = {_norm_name(n): i for i, n in enumerate(names)}
+    rows = []
+    for obj in tree.getroot().iter("object"):
+        name = _norm_name(obj.findtext("name", ""))
+        box = obj.find("bndbox")
+        if name not in index or box is None:
+            continue
+        try:
+            coords = [float(box.findtext(k, "")) for k in ("xmin", "ymin", "xmax", "ymax")]
+        except ValueError:
+            raise InputError(f"{path}: object {name!r} has a bndbox without numeric xmin/ymin/xmax/ymax.") from None
+        rows.append([index[name], *coords])
+    return np.array(rows, dtype=np.float32).reshape(-1, 5)
+
+
+def load_sample(sample: Sample, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """``(RGB uint8 (H, W, 3), boxes (N, 5))`` for one sample; boxes clipped to the image."""
+    bgr = cv2.imread(str(sample.image), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise InputError(f"{sample.image}: could not be decoded as an image.")
+    image = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    h, w = image.shape[:2]
+    if sample.label is None:
+        boxes = np.zeros((0, 5), dtype=np.float32)
+    elif sample.label.suffix == ".txt":
+        boxes = read_yolo_labels(sample.label, w, h, len(names))
+    else:
+        boxes = read_voc_labels(sample.label, names)
+    boxes[:, [1, 3]] = boxes[:, [1, 3]].clip(0, w)
+    boxes[:, [2, 4]] = boxes[:, [2, 4]].clip(0, h)
+    keep = (boxes[:, 3] - boxes[:, 1] >= 1) & (boxes[:, 4] - boxes[:, 2] >= 1)
+    return image, boxes[keep]
+
+
+def split_samples(spec: DatasetSpec, max_images: int | None = None) -> tuple[list[Sample], list[Sample]]:
+    """Seeded shuffle, optional cap, then the train / validation split (≥ 1 image each)."""
+    order = np.random.default_rng(spec.seed).permutation(len(spec.samples))
+    samples = [spec.samples[i] for i in order]
+    if max_images is not None:
+        samples = samples[:max_images]
+    if len(samples) < 2:
+        raise InputError(f"{spec.root}: need at least 2 images for a train/validation split, got {len(samples)}.")
+    n_train = min(len(samples) - 1, max(1, int(round(spec.split * len(samples)))))
+    return samples[:n_train], samples[n_train:]
+
+
+def image_size(path: Path) -> tuple[int, int]:
+    """``(width, height)`` of an image file, read from its header only."""
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            return im.size
+    except OSError:
+        raise InputError(f"{path}: could not be read as an image.") from None
+
+
+def letterboxed_sizes(samples: list[Sample], names: tuple[str, ...], size: int) -> np.ndarray:
+    """All label boxes' ``(w, h)`` in pixels of a ``size`` letterboxed input → ``(N, 2)``."""
+    out = []
+    for s in samples:
+        if s.label is None:
+            continue
+        w, h = image_size(s.image)
+        if s.label.suffix == ".txt":
+            boxes = read_yolo_labels(s.label, w, h, len(names))
+        else:
+            boxes = read_voc_labels(s.label, names)
+        wh = (boxes[:, 3:5] - boxes[:, 1:3]) * min(size / w, size / h)
+        out.append(wh[(wh > 0).all(axis=1)])
+    return np.concatenate(out) if out else np.zeros((0, 2), dtype=np.float32)

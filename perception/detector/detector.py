@@ -1,0 +1,111 @@
+"""Inference: letterbox → network → decode → confidence threshold → class-aware NMS.
+
+``Detector(images)`` takes RGB uint8 ``(H, W, 3)`` arrays of any size and returns, per
+image, a float32 ``(N, 6)`` array ``x1, y1, x2, y2, score, class`` in original-image pixels
+(score = objectness × class probability, class 0 = person, 1 = water_buffalo).
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+
+from perception import CLASS_NAMES
+from perception.detector.decode import decode
+from perception.detector.letterbox import letterbox, to_tensor_batch, unletterbox_boxes
+from perception.detector.model import YOLOv3
+from perception.detector.nms import batched_nms
+from perception.detector.weights import load_weights
+
+
+class Detector:
+    """A ready-to-run detector around a :class:`YOLOv3` network.
+
+    Attributes:
+        input_size: square network input side in pixels (multiple of 32).
+        class_names: names of class ids 0 … C-1.
+        config_name: the network's config (``yolov3-paddy-lite`` ...).
+        conf_threshold: minimum score kept (0–1).
+        nms_iou: IoU above which a lower-scoring box of the same class is dropped.
+        max_detections: cap on boxes returned per image.
+    """
+
+    def __init__(
+        self,
+        model: YOLOv3,
+        class_names: Sequence[str] = CLASS_NAMES,
+        input_size: int | None = None,
+        threads: int | None = None,
+        conf_threshold: float = 0.25,
+        nms_iou: float = 0.45,
+        max_detections: int = 300,
+        fuse: bool = True,
+    ) -> None:
+        if threads is not None:
+            torch.set_num_threads(int(threads))
+        self.input_size = int(input_size or model.input_size)
+        if self.input_size % 32:
+            raise ValueError(f"input_size must be a multiple of 32, got {self.input_size}")
+        self.class_names = tuple(class_names)
+        self.config_name = model.config.name
+        self.conf_threshold = float(conf_threshold)
+        self.nms_iou = float(nms_iou)
+        self.max_detections = int(max_detections)
+        # BN folded into convs, on a copy so that the caller's model stays trainable
+        model = copy.deepcopy(model).eval().fuse() if fuse else model.eval()
+        self.model = model.to(memory_format=torch.channels_last)
+        self._anchors = model.anchors_for(self.input_size)
+
+    @classmethod
+    def from_weights(
+        cls,
+        path: str | os.PathLike,
+        threads: int | None = None,
+        conf_threshold: float = 0.25,
+        nms_iou: float = 0.45,
+        config: str | None = None,
+        **kwargs: object,
+    ) -> Detector:
+        """Load a weights file (see weights.py); a bad file raises :class:`InputError`.
+
+        ``config``, when given, must match the file's config name.
+        """
+        model, info = load_weights(path, expected_config=config)
+        return cls(model, class_names=info["class_names"], threads=threads,
+                   conf_threshold=conf_threshold, nms_iou=nms_iou, **kwargs)  # type: ignore[arg-type]
+
+    def raw(self, batch: torch.Tensor) -> torch.Tensor:
+        """``(B, 3, S, S)`` float in [0, 1] → decoded ``(B, N, 5 + C)`` in input pixels."""
+        with torch.inference_mode():
+            maps = self.model(batch.contiguous(memory_format=torch.channels_last))
+            return decode(maps, self._anchors, self.model.strides, self.model.num_classes)
+
+    def __call__(self, images: Sequence[np.ndarray]) -> list[np.ndarray]:
+        """Detect in a batch of RGB uint8 ``(H, W, 3)`` images; one ``(N, 6)`` array each."""
+        if len(images) == 0:
+            return []
+        boxed, infos = zip(*(letterbox(np.asarray(im), self.input_size) for im in images), strict=True)
+        preds = self.raw(torch.from_numpy(to_tensor_batch(list(boxed)))).numpy()
+        return [self._postprocess(p, info) for p, info in zip(preds, infos, strict=True)]
+
+    def detect(self, image: np.ndarray) -> np.ndarray:
+        """Detect in one image; ``(N, 6)`` float32 ``x1, y1, x2, y2, score, class``."""
+        return self([image])[0]
+
+    def _postprocess(self, pred: np.ndarray, info: object) -> np.ndarray:
+        """One image's ``(N, 5 + C)`` decoded rows → thresholded, NMS'd ``(K, 6)``."""
+        cls_scores = pred[:, 5:] * pred[:, 4:5]
+        classes = cls_scores.argmax(axis=1)
+        scores = cls_scores[np.arange(len(pred)), classes]
+        keep = scores >= self.conf_threshold
+        boxes, scores, classes = pred[keep, :4], scores[keep], classes[keep]
+        idx = batched_nms(boxes, scores, classes, self.nms_iou)[: self.max_detections]
+        out = np.zeros((len(idx), 6), dtype=np.float32)
+        out[:, :4] = unletterbox_boxes(boxes[idx], info)  # type: ignore[arg-type]
+        out[:, 4] = scores[idx]
+        out[:, 5] = classes[idx]
+        return out

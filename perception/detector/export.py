@@ -1,0 +1,74 @@
+"""ONNX export (needs the optional ``onnx`` extra: ``pip install 'paddysim[onnx]'``).
+
+The exported graph takes ``images`` ``(B, 3, S, S)`` float32 RGB in [0, 1] (letterboxed,
+see letterbox.py) and returns ``predictions`` ``(B, N, 5 + C)`` rows
+``x1, y1, x2, y2, objectness, p_0 … p_{C-1}`` in input pixels — the same as
+:meth:`Detector.raw`; thresholding and NMS stay outside the graph. The config name, class
+names, anchors and input size are stored as ONNX metadata.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from perception.detector.decode import decode
+from perception.detector.model import YOLOv3
+from perception.detector.weights import load_weights
+from perception.errors import InputError
+
+
+class _Decoded(nn.Module):
+    """Network + decode for a fixed input size, as one traceable module."""
+
+    def __init__(self, model: YOLOv3, size: int) -> None:
+        super().__init__()
+        self.model = model
+        self.register_buffer("anchors", model.anchors_for(size))
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        return decode(self.model(images), self.anchors, self.model.strides, self.model.num_classes)
+
+
+def export_onnx(weights: str | os.PathLike, out: str | os.PathLike, img_size: int | None = None,
+                opset: int = 17) -> Path:
+    """Write an ONNX model for a weights file; returns the output path."""
+    try:
+        import onnx
+    except ImportError:
+        raise InputError("ONNX export needs the optional packages: pip install onnx onnxruntime.") from None
+    model, info = load_weights(weights)
+    size = int(img_size or model.input_size)
+    if size % 32:
+        raise InputError(f"--img-size {size}: must be a multiple of 32.")
+    wrapper = _Decoded(model.eval(), size).eval()
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".onnx", dir=out.parent)
+    os.close(fd)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            torch.onnx.export(
+                wrapper, (torch.zeros(1, 3, size, size),), tmp, input_names=["images"],
+                output_names=["predictions"], opset_version=opset,
+                dynamic_axes={"images": {0: "batch"}, "predictions": {0: "batch"}}, dynamo=False,
+            )
+        proto = onnx.load(tmp)
+        meta = {"config": model.config.name, "class_names": json.dumps(info["class_names"]),
+                "anchors": json.dumps(model.anchors_for(size).tolist()), "input_size": str(size)}
+        for key, value in meta.items():
+            entry = proto.metadata_props.add()
+            entry.key, entry.value = key, value
+        onnx.save(proto, tmp)
+        os.replace(tmp, out)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return out

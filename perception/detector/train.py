@@ -1,0 +1,240 @@
+"""The paper's training recipe: flips, seeded 65/35 split, Adam 1e-3, LR halved after 2
+epochs without validation improvement, early stop after 3, best weights kept.
+
+Writes into ``out_dir``: ``best.pt`` (weights of the best validation epoch, loadable by
+:meth:`Detector.from_weights`), ``last.pt`` (checkpoint to resume from; also loadable as weights), ``history.csv``,
+``loss.png`` and ``summary.json``. Running the same command again after a kill resumes from
+the last completed epoch (``resume=False`` starts over).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader
+from tqdm import tqdm
+
+from perception.detector.anchors import kmeans_anchors, split_by_scale
+from perception.detector.configs import get_config
+from perception.detector.datasets import letterboxed_sizes, read_dataset, split_samples
+from perception.detector.history import plot_losses, write_csv
+from perception.detector.loss import yolo_loss
+from perception.detector.model import YOLOv3, build_model
+from perception.detector.train_data import DetectionDataset, collate
+from perception.detector.weights import (
+    CHECKPOINT_FORMAT,
+    atomic_torch_save,
+    load_weights,
+    save_weights,
+    weights_dict,
+)
+from perception.errors import InputError
+
+
+def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str, seed: int) -> torch.Tensor:
+    """``(S, 3, 2)`` anchors px at ``size``: k-means over the training labels or the config's."""
+    k = 3 * model_cfg.num_scales
+    config_anchors = torch.tensor(model_cfg.anchors, dtype=torch.float32) * (size / model_cfg.input_size)
+    if mode == "config":
+        return config_anchors
+    wh = letterboxed_sizes(train_samples, names, size)
+    if len(wh) < k:
+        return config_anchors
+    centres, _ = kmeans_anchors(wh, k=k, seed=seed)
+    return torch.from_numpy(split_by_scale(centres, model_cfg.num_scales))
+
+
+def _transfer(model: YOLOv3, init: str) -> int:
+    """Copy every tensor of ``init`` whose name and shape match; returns how many."""
+    source, _ = load_weights(init)
+    own = model.state_dict()
+    matched = {k: v for k, v in source.state_dict().items() if k in own and own[k].shape == v.shape}
+    model.load_state_dict(matched, strict=False)
+    return len(matched)
+
+
+def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool) -> dict[str, float]:
+    """One pass; trains when ``optimizer`` is given. Returns batch-averaged loss parts."""
+    training = optimizer is not None
+    model.train(training)
+    totals: dict[str, float] = {}
+    n = 0
+    total = len(loader) if max_batches is None else min(len(loader), max_batches)
+    bar = tqdm(total=total, desc=desc, leave=False, disable=quiet or not sys.stderr.isatty())
+    with torch.set_grad_enabled(training):
+        for images, targets in loader:
+            if n >= total:
+                break
+            maps = model(images)
+            loss, parts = yolo_loss(maps, targets, model.anchors_for(images.shape[-1]),
+                                    model.strides, model.num_classes)
+            if training:
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
+                optimizer.step()
+            for k, v in parts.items():
+                totals[k] = totals.get(k, 0.0) + v
+            n += 1
+            bar.update(1)
+            bar.set_postfix(loss=f"{totals['loss'] / n:.3f}")
+    bar.close()
+    return {k: v / max(n, 1) for k, v in totals.items()}
+
+
+def train(
+    data_dir: str | Path,
+    config: str = "yolov3-paddy-lite",
+    out_dir: str | Path = "runs/detector",
+    *,
+    epochs: int = 50,
+    batch_size: int = 2,
+    img_size: int | None = None,
+    lr: float = 1e-3,
+    lr_patience: int = 2,
+    stop_patience: int = 3,
+    workers: int = 0,
+    max_images: int | None = None,
+    max_batches: int | None = None,
+    init: str | None = None,
+    anchors: str = "kmeans",
+    threads: int | None = 2,
+    resume: bool = True,
+    quiet: bool = False,
+) -> dict:
+    """Train a detector; returns the summary also written to ``out_dir/summary.json``.
+
+    Args:
+        data_dir: dataset folder (see datasets.py). config: a name in ``CONFIGS``.
+        out_dir: where every output goes (created). epochs: maximum epochs.
+        batch_size: images per step (the paper: 2; on 2 CPU cores 2 and 8 give the same
+            images per second, and 2 takes more steps per epoch).
+        img_size: square input side (multiple of 32; default the config's 416).
+        lr, lr_patience, stop_patience: Adam's start rate, epochs without validation
+            improvement before halving it, and before stopping.
+        workers: DataLoader worker processes. max_images: use only this many images.
+        max_batches: cap on batches per epoch (smoke tests). init: weights file to start
+            from (tensors matching by name and shape are copied: transfer learning).
+        anchors: ``kmeans`` (over the training labels, k = 3 per scale) or ``config``.
+        threads: torch intra-op threads. resume: continue from ``out_dir/last.pt``.
+        quiet: no progress bar or per-epoch lines.
+
+    Returns:
+        dict with ``best_epoch``, ``best_val_loss``, ``best_val_per_scale``, ``epochs_run``,
+        ``stopped_early``, ``resumed_from`` and ``paths`` (weights, checkpoint, csv, png, summary).
+    """
+    if threads:
+        torch.set_num_threads(int(threads))
+    cfg = get_config(config)
+    size = int(img_size or cfg.input_size)
+    if size % 32 or size < 32:
+        raise InputError(f"--img-size {size}: must be a positive multiple of 32.")
+    out = Path(out_dir)
+    paths = {"weights": out / "best.pt", "checkpoint": out / "last.pt", "csv": out / "history.csv",
+             "png": out / "loss.png", "summary": out / "summary.json"}
+    spec = read_dataset(data_dir)
+    if len(spec.names) != cfg.num_classes:
+        raise InputError(f"{spec.root / 'dataset.yaml'}: field 'names' has {len(spec.names)} classes; "
+                         f"config {cfg.name!r} predicts {cfg.num_classes}.")
+    train_s, val_s = split_samples(spec, max_images)
+    out.mkdir(parents=True, exist_ok=True)
+    state = _load_checkpoint(paths["checkpoint"], cfg.name, size) if resume else None
+    if state is not None:
+        model = YOLOv3(cfg, state["model"]["anchors"], size)
+        model.load_state_dict(state["model"]["state_dict"])
+    else:
+        model = build_model(cfg, _choose_anchors(cfg, train_s, spec.names, size, anchors, spec.seed), size)
+        if init:
+            n = _transfer(model, init)
+            if not quiet:
+                print(f"init: copied {n} tensors from {init}", file=sys.stderr)
+    optimizer = torch.optim.Adam(model.parameters(), lr=lr)
+    rec = {"epoch": 0, "lr": lr, "best_val": math.inf, "best_epoch": 0, "bad": 0, "lr_bad": 0,
+           "history": [], "stopped": False}
+    if state is not None:
+        optimizer.load_state_dict(state["optimizer"])
+        rec.update({k: state[k] for k in rec})
+        torch.set_rng_state(state["torch_rng"])
+    resumed_from = rec["epoch"] if state is not None else None
+    train_ds = DetectionDataset(train_s, spec.names, size, augment=True, seed=spec.seed)
+    val_ds = DetectionDataset(val_s, spec.names, size)
+    while not rec["stopped"] and rec["epoch"] < epochs:
+        epoch = rec["epoch"] + 1
+        train_ds.epoch = epoch
+        for group in optimizer.param_groups:
+            group["lr"] = rec["lr"]
+        gen = torch.Generator().manual_seed(spec.seed * 1000 + epoch)
+        loader = DataLoader(train_ds, batch_size, shuffle=True, collate_fn=collate,
+                            num_workers=workers, generator=gen, drop_last=len(train_ds) > batch_size)
+        vloader = DataLoader(val_ds, batch_size, collate_fn=collate, num_workers=workers)
+        t0 = time.perf_counter()
+        tr = _run_epoch(model, loader, optimizer, max_batches, f"epoch {epoch}/{epochs} train", quiet)
+        va = _run_epoch(model, vloader, None, max_batches, f"epoch {epoch}/{epochs} val", quiet)
+        row = {"epoch": epoch, "lr": rec["lr"], "seconds": round(time.perf_counter() - t0, 2),
+               **{f"train_{k}": v for k, v in tr.items()}, **{f"val_{k}": v for k, v in va.items()}}
+        rec["history"].append(row)
+        if va["loss"] < rec["best_val"]:
+            rec.update(best_val=va["loss"], best_epoch=epoch, bad=0, lr_bad=0)
+            save_weights(model, paths["weights"], spec.names,
+                         meta={"epoch": epoch, "val_loss": va["loss"], "img_size": size})
+        else:
+            rec["bad"] += 1
+            rec["lr_bad"] += 1
+            if rec["lr_bad"] >= lr_patience:
+                rec["lr"] *= 0.5
+                rec["lr_bad"] = 0
+            rec["stopped"] = rec["bad"] >= stop_patience
+        rec["epoch"] = epoch
+        write_csv(paths["csv"], rec["history"], cfg.num_scales)
+        plot_losses(paths["png"], rec["history"], cfg.num_scales, f"{cfg.name} loss")
+        _save_checkpoint(paths["checkpoint"], model, optimizer, rec, spec.names, cfg.name, size)
+        if not quiet:
+            print(f"epoch {epoch}: loss {tr['loss']:.4f} val_loss {va['loss']:.4f} "
+                  f"lr {row['lr']:.2e} ({row['seconds']:.0f} s)", file=sys.stderr)
+    return _write_summary(paths, rec, cfg.name, size, resumed_from, epochs)
+
+
+def _save_checkpoint(path, model, optimizer, rec, names, config_name: str, size: int) -> None:
+    atomic_torch_save({"format": CHECKPOINT_FORMAT, "config_name": config_name, "img_size": size,
+                       "model": weights_dict(model, names), "optimizer": optimizer.state_dict(),
+                       "torch_rng": torch.get_rng_state(), **rec}, path)
+
+
+def _load_checkpoint(path: Path, config_name: str, size: int) -> dict | None:
+    """The checkpoint in ``path`` if any; one of another config or size is an InputError."""
+    if not path.is_file():
+        return None
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception:
+        raise InputError(f"{path}: checkpoint is unreadable (truncated?); delete it or pass --no-resume.") from None
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        raise InputError(f"{path}: not a training checkpoint (field 'format'); delete it or pass --no-resume.")
+    if state.get("config_name") != config_name or state.get("img_size") != size:
+        raise InputError(
+            f"{path}: checkpoint is for config {state.get('config_name')!r} at {state.get('img_size')} px, "
+            f"not {config_name!r} at {size} px; use another --out or pass --no-resume."
+        )
+    return state
+
+
+def _write_summary(paths: dict, rec: dict, config_name: str, size: int, resumed_from, epochs: int) -> dict:
+    best = next((r for r in rec["history"] if r["epoch"] == rec["best_epoch"]), {})
+    per_scale = {k[len("val_"):]: v for k, v in best.items() if k.startswith("val_output_") and k.endswith("_loss")}
+    summary = {
+        "config": config_name, "img_size": size, "best_epoch": rec["best_epoch"],
+        "best_val_loss": None if not np.isfinite(rec["best_val"]) else rec["best_val"],
+        "best_val_per_scale": per_scale, "epochs_run": rec["epoch"], "max_epochs": epochs,
+        "stopped_early": bool(rec["stopped"]), "resumed_from": resumed_from, "final_lr": rec["lr"],
+        "paths": {k: str(v) for k, v in paths.items()},
+    }
+    tmp = paths["summary"].with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(summary, indent=2))
+    tmp.replace(paths["summary"])
+    return summary

@@ -1,0 +1,59 @@
+"""YOLO txt and VOC XML datasets, the seeded split and flips."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from perception.detector.datasets import load_sample, read_dataset, split_samples
+from perception.detector.train_data import DetectionDataset, collate
+from perception.errors import InputError
+
+
+def test_both_label_formats_read(tiny_dataset) -> None:
+    spec = read_dataset(tiny_dataset)
+    assert spec.names == ("person", "water_buffalo") and spec.split == 0.65 and spec.seed == 1
+    kinds = {s.label.suffix for s in spec.samples}
+    assert kinds == {".txt", ".xml"}
+    for s in spec.samples:
+        img, boxes = load_sample(s, spec.names)
+        assert img.shape == (96, 128, 3) and len(boxes) >= 1
+        for c, x1, y1, x2, y2 in boxes:  # the box covers the painted colour
+            patch = img[int(y1) + 1:int(y2) - 1, int(x1) + 1:int(x2) - 1]
+            colour = (220, 40, 40) if c == 0 else (40, 40, 40)
+            assert (patch == colour).all(axis=-1).mean() > 0.5
+
+
+def test_split_is_seeded_and_65_35(tiny_dataset) -> None:
+    spec = read_dataset(tiny_dataset)
+    a = split_samples(spec)
+    assert a == split_samples(spec)
+    assert len(a[0]) == round(0.65 * 8) and len(a[0]) + len(a[1]) == 8
+    assert len(split_samples(spec, max_images=4)[0]) == 3
+
+
+def test_flips_move_boxes_with_pixels(tiny_dataset) -> None:
+    spec = read_dataset(tiny_dataset)
+    plain = DetectionDataset(list(spec.samples), spec.names, 128)
+    flipped = DetectionDataset(list(spec.samples), spec.names, 128, augment=True, seed=3)
+    for i in range(len(plain)):
+        img, boxes = flipped[i]
+        arr = (img.numpy().transpose(1, 2, 0) * 255).round().astype(np.uint8)
+        for c, x1, y1, x2, y2 in boxes.numpy():
+            patch = arr[int(y1) + 1:int(y2) - 1, int(x1) + 1:int(x2) - 1]
+            colour = (220, 40, 40) if c == 0 else (40, 40, 40)
+            assert (patch == colour).all(axis=-1).mean() > 0.5
+    images, targets = collate([plain[0], plain[1]])
+    assert images.shape == (2, 3, 128, 128) and targets.shape[1] == 6
+    assert set(targets[:, 0].tolist()) == {0.0, 1.0}
+
+
+def test_dataset_errors_name_the_file(tmp_path) -> None:
+    with pytest.raises(InputError, match="dataset.yaml"):
+        read_dataset(tmp_path)
+    (tmp_path / "dataset.yaml").write_text("names: person\n")
+    with pytest.raises(InputError, match="names"):
+        read_dataset(tmp_path)
+    (tmp_path / "dataset.yaml").write_text("names: [person, water_buffalo]\n")
+    with pytest.raises(InputError, match="images"):
+        read_dataset(tmp_path)

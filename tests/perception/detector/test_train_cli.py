@@ -1,0 +1,135 @@
+"""Training through the CLI, resuming after a kill, anchors, export and the benchmark."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import torch
+
+from perception.cli import main
+from perception.detector import Detector
+from perception.detector.train import train
+from perception.errors import InputError
+
+FAST = ["--img-size", "64", "--batch-size", "2", "--max-batches", "2", "--quiet"]
+
+
+def test_cli_train_writes_outputs(tiny_dataset, tmp_path, capsys) -> None:
+    out = tmp_path / "run"
+    rc = main(["train", "--data", str(tiny_dataset), "--config", "yolov3-paddy-lite",
+               "--out", str(out), "--epochs", "2", *FAST])
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out)
+    for name in ("best.pt", "last.pt", "history.csv", "loss.png", "summary.json"):
+        assert (out / name).is_file(), name
+    assert (out / "loss.png").read_bytes()[:4] == b"\x89PNG"
+    rows = list(csv.DictReader((out / "history.csv").open()))
+    assert [r["epoch"] for r in rows] == ["1", "2"]
+    assert {"val_output_0_loss", "val_output_1_loss", "train_bbox", "lr"} <= set(rows[0])
+    assert summary["best_epoch"] in (1, 2) and set(summary["best_val_per_scale"]) == {
+        "output_0_loss", "output_1_loss"}
+    det = Detector.from_weights(out / "best.pt", config="yolov3-paddy-lite")
+    assert det.input_size == 64
+    assert det.detect(np.zeros((50, 70, 3), np.uint8)).shape[1] == 6
+
+
+def test_train_resumes_from_checkpoint(tiny_dataset, tmp_path) -> None:
+    out = tmp_path / "run"
+    opts = dict(img_size=64, batch_size=2, max_batches=1, quiet=True)
+    first = train(tiny_dataset, "yolov3-paddy-lite", out, epochs=1, **opts)
+    assert first["resumed_from"] is None and first["epochs_run"] == 1
+    row1 = (out / "history.csv").read_text().splitlines()[1]
+    second = train(tiny_dataset, "yolov3-paddy-lite", out, epochs=2, **opts)
+    assert second["resumed_from"] == 1 and second["epochs_run"] == 2
+    lines = (out / "history.csv").read_text().splitlines()
+    assert lines[1] == row1 and len(lines) == 3
+    with pytest.raises(InputError, match="checkpoint"):
+        train(tiny_dataset, "yolov3-lite", out, epochs=3, **opts)
+
+
+def test_transfer_init(tiny_dataset, tmp_path) -> None:
+    src = tmp_path / "src"
+    train(tiny_dataset, "yolov3-paddy-lite", src, epochs=1, img_size=64, max_batches=1, quiet=True)
+    s = train(tiny_dataset, "yolov3-lite", tmp_path / "dst", epochs=1, img_size=64, max_batches=1,
+              quiet=True, init=str(src / "best.pt"))
+    assert s["epochs_run"] == 1
+    assert Detector.from_weights(src / "last.pt").config_name == "yolov3-paddy-lite"
+
+
+@pytest.mark.slow
+def test_killed_training_resumes(tiny_dataset, tmp_path) -> None:
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "perception.cli", "train", "--data", str(tiny_dataset),
+           "--out", str(out), "--epochs", "1000", "--img-size", "64", "--batch-size", "2", "--quiet"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 90
+        while not (out / "last.pt").exists() and time.time() < deadline:
+            time.sleep(0.2)
+        time.sleep(0.5)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    done = torch.load(out / "last.pt", weights_only=True)["epoch"]
+    assert done >= 1
+    s = train(tiny_dataset, "yolov3-paddy-lite", out, epochs=done + 1, img_size=64, batch_size=2,
+              quiet=True)
+    assert s["resumed_from"] == done and s["epochs_run"] == done + 1 or s["stopped_early"]
+
+
+def test_cli_bad_input_exits_2(tmp_path, capsys) -> None:
+    assert main(["train", "--data", str(tmp_path / "nope"), "--out", str(tmp_path / "o")]) == 2
+    assert "dataset.yaml" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+    assert main(["export", "onnx", "--weights", str(tmp_path / "w.pt"), "--out",
+                 str(tmp_path / "m.onnx")]) == 2
+
+
+def test_anchors_cli(tiny_dataset, capsys) -> None:
+    assert main(["anchors", str(tiny_dataset), "--k", "6"]) == 0
+    text = capsys.readouterr().out
+    assert "mean best IoU" in text and "scale 13x13" in text and "scale 26x26" in text
+    assert main(["anchors", str(tiny_dataset), "--k", "500"]) == 2
+
+
+def test_export_onnx_matches_torch(tmp_path) -> None:
+    pytest.importorskip("onnx")
+    ort = pytest.importorskip("onnxruntime")
+    from perception.detector import build_model
+    from perception.detector.weights import save_weights
+
+    model = build_model("yolov3-paddy-lite", input_size=96).eval()
+    save_weights(model, tmp_path / "w.pt", ["person", "water_buffalo"])
+    assert main(["export", "onnx", "--weights", str(tmp_path / "w.pt"), "--out",
+                 str(tmp_path / "m.onnx")]) == 0
+    x = torch.rand(2, 3, 96, 96)
+    with torch.no_grad():
+        ref = model.predict(x).numpy()
+    sess = ort.InferenceSession(str(tmp_path / "m.onnx"), providers=["CPUExecutionProvider"])
+    got = sess.run(None, {"images": x.numpy()})[0]
+    assert got.shape == ref.shape
+    assert np.abs(got - ref).max() <= 1e-4 * max(1.0, float(np.abs(ref).max()))
+    assert np.abs(got[..., 4:] - ref[..., 4:]).max() <= 1e-4
+    assert sess.get_modelmeta().custom_metadata_map["config"] == "yolov3-paddy-lite"
+
+
+def test_bench_json_keys(tmp_path, capsys) -> None:
+    from argparse import Namespace
+
+    from perception.detector import bench
+
+    assert bench.main(Namespace(size=64, json_out=str(tmp_path / "b.json"), repeats=1)) == 0
+    data = json.loads((tmp_path / "b.json").read_text())
+    for name in ("yolov3", "yolov3-paddy", "yolov3-paddy-lite", "yolov3-lite"):
+        assert set(data["configs"][name]) >= {"params", "residual_blocks", "grids", "gflops", "ms_per_frame"}
+    assert data["configs"]["yolov3-paddy"]["residual_blocks"] == 23
+    assert data["configs"]["yolov3-paddy"]["grids"] == [2, 4]
+    assert set(data["ratio_improved_over_standard"]) == {"full", "lite"}
