@@ -18,7 +18,10 @@ _COMMAND_MODULES = (
     "paddysim.commands.run",
     "paddysim.commands.score",
     "paddysim.commands.bench",
-
+    "paddysim.commands.suite",
+    "paddysim.commands.dataset",
+    "paddysim.commands.eval_policy",
+    "paddysim.commands.sweep",
 )
 
 

@@ -24,6 +24,7 @@ from paddysim import groundtruth, video
 from paddysim.camera import Frame
 from paddysim.fileio import temp_path_for, write_json_atomic, write_text_atomic
 from paddysim.scenario import Scenario
+from paddysim.scoring import RunRecorder, score_run, write_plots
 from paddysim.world.world import World
 
 
@@ -35,6 +36,9 @@ class RunOptions:
     video: bool = True
     draw_gt: bool = True
     progress: bool | None = None  # None: a bar when stderr is a terminal
+    min_visibility: float = 0.25  # ground truth below is "don't care" in the scores
+    min_height: float = 10.0  # px
+    plots: bool = True
 
 
 @dataclass
@@ -102,6 +106,8 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
     period = 1.0 / float(scenario.data["camera"]["rate"])
     progress = _Progress(n_frames, options.progress, scenario.name)
     world = World(scenario)
+    recorder = RunRecorder()
+    loop_start = time.perf_counter()
     try:
         next_frame_t = 0.0
         for _ in range(n_frames):
@@ -125,6 +131,7 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
                 result = perception(frame, gts)
                 perception_s.append(time.perf_counter() - t0)
                 _write_perception(writers, frame.index + 1, result)
+                recorder.add(frame.index + 1, gts, result.detections, result.tracks)
             if vid is not None:
                 img = frame.rgb.copy()
                 if options.draw_gt:
@@ -134,6 +141,7 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
                     video.draw_tracks(img, result.tracks)
                 vid.write(img)
             progress.update()
+        loop_s = time.perf_counter() - loop_start
     finally:
         progress.close()
         world.close()
@@ -151,8 +159,20 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
             "render_ms": round(1000 * float(np.median(render_s)), 2),
             "sim_step_ms": round(1000 * float(np.median(step_s)), 4) if step_s else 0.0,
             "gt_ms": round(1000 * float(np.median(gt_s)), 2),
+            "e2e_fps": round(n_frames / max(loop_s, 1e-9), 2),
         },
     }
+    if perception is not None:
+        report["timing"].update(perception.timing_ms())
+        report["perception"] = {"detector": perception.kind,
+                                "encoder": perception.encoder_name,
+                                "tracker": "deepsort" if perception.tracker else "none"}
+        scores = score_run(recorder, options.min_visibility, options.min_height,
+                           with_tracks=perception.tracker is not None)
+        report.update(scores)
+        if options.plots:
+            report["plots"] = write_plots(recorder, out, options.min_visibility,
+                                          options.min_height)
     write_json_atomic(out / "report.json", report)
     return report
 

@@ -6,7 +6,7 @@ import argparse
 import re
 from pathlib import Path
 
-from paddysim import runner
+from paddysim import pipeline, runner
 from paddysim.scenario import load_scenario
 from perception.errors import InputError
 
@@ -39,6 +39,16 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-reflection", action="store_true", help="no water reflections")
     p.add_argument("--size", type=_size, default=None, help="image size WxH (640x480)")
     p.add_argument("--draw-gt", action="store_true", help="draw ground truth in the video")
+    p.add_argument("--detector", choices=["yolo", "oracle"], default="yolo",
+                   help="yolo (trained weights) or oracle (ground truth + configured noise)")
+    p.add_argument("--weights", default=None, help="detector weights (default: shipped)")
+    p.add_argument("--tracker", choices=["deepsort", "none"], default="deepsort")
+    p.add_argument("--encoder", choices=["auto", "cnn", "histogram", "constant"], default="auto",
+                   help="appearance descriptor for deep SORT (auto: shipped CNN if present)")
+    p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                   help="perception setting, e.g. oracle.box_noise=0.05 or tracker.max_age=15")
+    p.add_argument("--min-visibility", type=float, default=0.25, help="scoring: GT visibility")
+    p.add_argument("--min-height", type=float, default=10.0, help="scoring: GT height (px)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -60,13 +70,53 @@ def main(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else runner.default_run_dir(scenario)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")
+    perception = pipeline.build(perception_config(args), scenario.seed)
     options = runner.RunOptions(frames=args.frames, video=not args.no_video,
-                                draw_gt=True, progress=False if args.quiet else None)
-    report = runner.run(scenario, out, options)
+                                draw_gt=args.draw_gt, progress=False if args.quiet else None,
+                                min_visibility=args.min_visibility, min_height=args.min_height)
+    report = runner.run(scenario, out, options, perception)
     files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    print_summary(report, out, files)
+    return 0
+
+
+def parse_value(text: str):
+    """A --set value: YAML scalars (numbers, true/false, null) or a plain string."""
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def perception_config(args: argparse.Namespace) -> dict:
+    """The perception settings from the run flags (see :func:`pipeline.default_config`)."""
+    config = pipeline.default_config()
+    config["detector"]["kind"] = args.detector
+    config["detector"]["weights"] = args.weights
+    config["tracker"]["kind"] = args.tracker
+    config["encoder"]["kind"] = {"cnn": "cnn", "auto": "auto", "histogram": "histogram",
+                                 "constant": "constant"}[args.encoder]
+    for item in args.settings:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise InputError(f"--set {item!r}: expected KEY=VALUE")
+        pipeline.set_dotted(config, key.strip(), parse_value(value))
+    return config
+
+
+def print_summary(report: dict, out: Path, files: list[str]) -> None:
     t = report["timing"]
     print(f"run folder: {out}")
-    print(f"  {report['frames']} frames of {scenario.name} (seed {scenario.seed}), "
-          f"render {t['render_fps']} FPS")
+    print(f"  {report['frames']} frames of {report['scenario']} (seed {report['seed']}): "
+          f"render {t['render_fps']} FPS, end to end {t['e2e_fps']} FPS")
+    det, trk = report.get("detection"), report.get("tracking")
+    if det:
+        print(f"  detection: mIoU {det['mIoU']:.3f} (matched {det['mIoU_matched']:.3f}), "
+              f"precision {det['precision']:.3f}, recall {det['recall']:.3f}, "
+              f"AP50 {det['AP50']:.3f}")
+    if trk:
+        print(f"  tracking:  MOTA {trk['MOTA']:.3f}, IDF1 {trk['IDF1']:.3f}, "
+              f"HOTA {trk['HOTA']:.3f}, IDSW {trk['IDSW']}, FP {trk['FP']}, FN {trk['FN']}")
     print(f"  files: {', '.join(files)}")
-    return 0

@@ -29,11 +29,13 @@ def test_same_seed_gives_identical_gt_and_another_seed_differs(tmp_path):
 def test_cli_run_writes_the_run_folder(tmp_path):
     out = tmp_path / "run"
     proc = subprocess.run([sys.executable, "-m", "paddysim.cli", "run", "scenario",
-                           "crossing_farmer", "--frames", "30", "--out", str(out)],
+                           "crossing_farmer", "--frames", "30", "--out", str(out),
+                           "--detector", "oracle"],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert f"run folder: {out}" in proc.stdout
-    for name in ("scenario.yaml", "gt.txt", "gt.jsonl", "video.mp4", "report.json"):
+    for name in ("scenario.yaml", "gt.txt", "gt.jsonl", "video.mp4", "report.json", "det.txt",
+                 "tracks.txt", "iou_per_frame.png", "track_timeline.png"):
         assert (out / name).is_file(), name
     report = json.loads((out / "report.json").read_text())
     assert report["scenario"] == "crossing_farmer" and report["frames"] == 30

@@ -1,0 +1,61 @@
+"""The oracle detector: ground-truth visible boxes with configurable noise, misses and
+false positives — to score the tracker alone (``--detector oracle``).
+
+With the defaults (no noise, no misses, no false positives) it returns exactly the
+ground-truth boxes that the scorer counts (visibility and height above the thresholds).
+Every random draw comes from the generator it is given (the scenario's seed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class OracleConfig:
+    """``box_noise``: σ of each box edge as a fraction of the box size; ``miss_rate``:
+    probability a box is dropped; ``false_positives``: mean spurious boxes per frame
+    (Poisson); ``score``: the confidence given to every box; ``min_visibility`` and
+    ``min_height`` (px): ground truth below is not reported (as the scorer ignores it)."""
+
+    box_noise: float = 0.0
+    miss_rate: float = 0.0
+    false_positives: float = 0.0
+    score: float = 0.95
+    min_visibility: float = 0.25
+    min_height: float = 10.0
+
+
+class OracleDetector:
+    """Call with the frame's image size and ground truth; returns (N, 6) detections
+    x1, y1, x2, y2, score, class (model indices)."""
+
+    def __init__(self, config: OracleConfig, rng: np.random.Generator) -> None:
+        self.config, self.rng = config, rng
+
+    def __call__(self, width: int, height: int, gts: list) -> np.ndarray:
+        cfg, rng = self.config, self.rng
+        rows = []
+        for g in gts:
+            box = g.visible_box
+            if box is None or g.visibility < cfg.min_visibility or box[3] - box[1] < cfg.min_height:
+                continue
+            # draw both numbers always, so that the stream does not depend on the settings
+            miss, noise = rng.random(), rng.normal(0.0, 1.0, 4)
+            if miss < cfg.miss_rate:
+                continue
+            w, h = box[2] - box[0], box[3] - box[1]
+            jitter = noise * cfg.box_noise * np.array([w, h, w, h])
+            x1, y1, x2, y2 = np.array(box) + jitter
+            x1, x2 = np.clip(sorted((x1, x2)), 0, width)
+            y1, y2 = np.clip(sorted((y1, y2)), 0, height)
+            if x2 - x1 >= 1 and y2 - y1 >= 1:
+                rows.append([x1, y1, x2, y2, cfg.score, g.class_id])
+        for _ in range(rng.poisson(cfg.false_positives) if cfg.false_positives > 0 else 0):
+            w, h = rng.uniform(15, 80), rng.uniform(30, 160)
+            x1, y1 = rng.uniform(0, width - w), rng.uniform(height * 0.2, height - h)
+            rows.append([x1, y1, x1 + w, y1 + h, cfg.score * rng.uniform(0.5, 1.0),
+                         int(rng.integers(2))])
+        return np.array(rows, np.float32).reshape(-1, 6)
