@@ -10,21 +10,19 @@ changes.
 from __future__ import annotations
 
 import copy
-import time
 from dataclasses import fields
 from pathlib import Path
-
-import numpy as np
 
 from paddysim.camera import Frame
 from paddysim.oracle import OracleConfig, OracleDetector
 from paddysim.rng import stream
 from paddysim.runner import FrameResult
+from perception import assets
 from perception.errors import InputError
+from perception.stack import PerceptionStack
 
-ASSETS = Path(__file__).resolve().parents[1] / "assets" / "models"
-DEFAULT_WEIGHTS = ASSETS / "yolov3-paddy-lite.pt"
-DEFAULT_ENCODER = ASSETS / "encoder.pt"
+DEFAULT_WEIGHTS = assets.DETECTOR_WEIGHTS
+DEFAULT_ENCODER = assets.ENCODER_WEIGHTS
 
 
 def default_config() -> dict:
@@ -72,13 +70,14 @@ def set_dotted(config: dict, dotted: str, value) -> None:
 
 
 class PerceptionPipeline:
-    """Detector → encoder → tracker for one run; per-stage wall times in ``timings``."""
+    """Detector → encoder → tracker for one run (a :class:`perception.stack.PerceptionStack`
+    fed with simulator frames; the oracle detector reads the frame's ground truth)."""
 
     def __init__(self, config: dict, seed: int) -> None:
         self.config = config
         det = config["detector"]
         self.kind = det["kind"]
-        self.timings: dict[str, list[float]] = {"detect": [], "encode": [], "track": []}
+        detect = None
         if self.kind == "yolo":
             from perception.detector import Detector
 
@@ -86,24 +85,31 @@ class PerceptionPipeline:
             if not weights.is_file():
                 raise InputError(f"{weights}: no detector weights there; give --weights FILE, "
                                  "run `make models`, or use --detector oracle")
-            self.detector = Detector.from_weights(weights, threads=det["threads"],
-                                                  conf_threshold=det["conf_threshold"],
-                                                  nms_iou=det["nms_iou"])
+            detector = Detector.from_weights(weights, threads=det["threads"],
+                                             conf_threshold=det["conf_threshold"],
+                                             nms_iou=det["nms_iou"])
+            detect = detector.detect
         elif self.kind == "oracle":
             self.oracle = OracleDetector(OracleConfig(**config["oracle"]),
                                          stream(seed, "oracle"))
         else:
             raise InputError(f"detector.kind: {self.kind!r} is not one of yolo, oracle")
         trk = config["tracker"]
-        self.tracker = None
+        tracker, encoder = None, None
         if trk["kind"] == "deepsort":
             from perception.tracking import Tracker, TrackerConfig
 
             params = {k: v for k, v in trk.items() if k != "kind"}
-            self.tracker = Tracker(TrackerConfig(**params))
-            self.encoder = self._encoder(config["encoder"])
+            try:
+                tracker = Tracker(TrackerConfig(**params))
+            except (TypeError, ValueError) as err:
+                raise InputError(f"tracker settings: {err}") from None
+            encoder = self._encoder(config["encoder"])
         elif trk["kind"] != "none":
             raise InputError(f"tracker.kind: {trk['kind']!r} is not one of deepsort, none")
+        self.encoder = encoder
+        self.tracker = tracker
+        self.stack = PerceptionStack(detect, encoder, tracker)
 
     @staticmethod
     def _encoder(cfg: dict):
@@ -111,10 +117,15 @@ class PerceptionPipeline:
 
         kind = cfg["kind"]
         weights = Path(cfg["weights"]) if cfg["weights"] else DEFAULT_ENCODER
-        if kind == "histogram" or (kind == "auto" and not weights.is_file()):
-            return HistogramEncoder()
         if kind == "constant":
             return None
+        if kind == "histogram" or (kind == "auto" and not weights.is_file()):
+            return HistogramEncoder()
+        if kind not in ("auto", "cnn"):
+            raise InputError(f"encoder.kind: {kind!r} is not one of auto, cnn, histogram, "
+                             "constant")
+        if not weights.is_file():
+            raise InputError(f"{weights}: no appearance-encoder weights there")
         from perception.tracking import AppearanceEncoder
 
         return AppearanceEncoder.from_weights(weights, threads=cfg["threads"])
@@ -126,32 +137,18 @@ class PerceptionPipeline:
         return "constant" if self.encoder is None else type(self.encoder).__name__
 
     def __call__(self, frame: Frame, gts: list) -> FrameResult:
-        t0 = time.perf_counter()
-        if self.kind == "yolo":
-            dets = self.detector([frame.rgb])[0]
-        else:
-            dets = self.oracle(frame.rgb.shape[1], frame.rgb.shape[0], gts)
-        t1 = time.perf_counter()
-        self.timings["detect"].append(t1 - t0)
-        if self.tracker is None:
-            return FrameResult(dets, [])
-        features = None
-        if self.encoder is not None and len(dets):
-            features = self.encoder(frame.rgb, dets[:, :4])
-        t2 = time.perf_counter()
         from perception.tracking import CameraModel
 
-        tracks = self.tracker.update(dets[:, :4], dets[:, 4], dets[:, 5].astype(int), features,
-                                     camera=CameraModel(frame.K, frame.world_from_camera))
-        t3 = time.perf_counter()
-        self.timings["encode"].append(t2 - t1)
-        self.timings["track"].append(t3 - t2)
+        given = None
+        if self.kind == "oracle":
+            given = self.oracle(frame.rgb.shape[1], frame.rgb.shape[0], gts)
+        dets, tracks = self.stack.step(frame.rgb, given,
+                                       camera=CameraModel(frame.K, frame.world_from_camera))
         return FrameResult(dets, tracks)
 
     def timing_ms(self) -> dict[str, float]:
         """Median ms per frame of each stage."""
-        return {f"{k}_ms": round(1000 * float(np.median(v)), 3) if v else 0.0
-                for k, v in self.timings.items()}
+        return self.stack.timing_ms()
 
 
 def build(config: dict | None, seed: int) -> PerceptionPipeline:
