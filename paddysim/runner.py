@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import sys
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -50,7 +49,6 @@ class FrameResult:
     tracks: list = field(default_factory=list)
 
 
-Perception = Callable[[Frame, list], FrameResult]
 
 
 def default_run_dir(scenario: Scenario, root: str | Path = "runs") -> Path:
@@ -87,8 +85,14 @@ class _Progress:
 
 
 def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = None,
-        perception: Perception | None = None) -> dict:
-    """Run ``scenario`` into ``out_dir`` and return the report (also in report.json)."""
+        perception=None) -> dict:
+    """Run ``scenario`` into ``out_dir`` and return the report (also in report.json).
+
+    ``perception``: None (ground truth only), a :class:`paddysim.pipeline.PerceptionPipeline`
+    (run inline) or a :mod:`paddysim.overlap` stage (e.g. ``OverlappedPerception``).
+    """
+    from paddysim.overlap import InlinePerception
+
     options = options or RunOptions()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -98,15 +102,31 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
                                            "video.mp4")}
     partial = {name: temp_path_for(path) for name, path in paths.items()}
     gt_lines: list[str] = []
+    stage = InlinePerception(perception) if callable(perception) else perception
     writers = {name: open(partial[name], "w", encoding="utf-8")  # noqa: SIM115
-               for name in ("gt.jsonl",) + (("det.txt", "tracks.txt") if perception else ())}
+               for name in ("gt.jsonl",) + (("det.txt", "tracks.txt") if stage else ())}
     vid = video.VideoWriter(partial["video.mp4"], scenario.data["camera"]["rate"]) \
         if options.video else None
-    render_s, step_s, gt_s, perception_s = [], [], [], []
+    render_s, step_s, gt_s = [], [], []
     period = 1.0 / float(scenario.data["camera"]["rate"])
     progress = _Progress(n_frames, options.progress, scenario.name)
-    world = World(scenario)
     recorder = RunRecorder()
+
+    def emit(frame: Frame, gts: list, result: FrameResult | None) -> None:
+        if result is not None:
+            _write_perception(writers, frame.index + 1, result)
+            recorder.add(frame.index + 1, gts, result.detections, result.tracks)
+        if vid is not None:
+            img = frame.rgb.copy()
+            if options.draw_gt:
+                video.draw_ground_truth(img, gts)
+            if result is not None:
+                video.draw_detections(img, result.detections)
+                video.draw_tracks(img, result.tracks)
+            vid.write(img)
+        progress.update()
+
+    world = World(scenario)
     loop_start = time.perf_counter()
     try:
         next_frame_t = 0.0
@@ -125,26 +145,17 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
             gt_lines.extend(g.mot_row() for g in gts if g.box is not None)
             for g in gts:
                 writers["gt.jsonl"].write(json.dumps(g.to_json()) + "\n")
-            result = None
-            if perception is not None:
-                t0 = time.perf_counter()
-                result = perception(frame, gts)
-                perception_s.append(time.perf_counter() - t0)
-                _write_perception(writers, frame.index + 1, result)
-                recorder.add(frame.index + 1, gts, result.detections, result.tracks)
-            if vid is not None:
-                img = frame.rgb.copy()
-                if options.draw_gt:
-                    video.draw_ground_truth(img, gts)
-                if result is not None:
-                    video.draw_detections(img, result.detections)
-                    video.draw_tracks(img, result.tracks)
-                vid.write(img)
-            progress.update()
+            done = stage.submit(frame, gts) if stage else [(frame, gts, None)]
+            for item in done:
+                emit(*item)
+        for item in (stage.flush() if stage else []):
+            emit(*item)
         loop_s = time.perf_counter() - loop_start
     finally:
         progress.close()
         world.close()
+        if stage:
+            stage.close()
         for fh in writers.values():
             fh.close()
         if vid is not None:
@@ -162,13 +173,13 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
             "e2e_fps": round(n_frames / max(loop_s, 1e-9), 2),
         },
     }
-    if perception is not None:
-        report["timing"].update(perception.timing_ms())
-        report["perception"] = {"detector": perception.kind,
-                                "encoder": perception.encoder_name,
-                                "tracker": "deepsort" if perception.tracker else "none"}
+    if stage:
+        report["timing"].update(stage.timing_ms())
+        report["timing"]["overlapped"] = not isinstance(stage, InlinePerception)
+        report["perception"] = {"detector": stage.kind, "encoder": stage.encoder_name,
+                                "tracker": "deepsort" if stage.tracker else "none"}
         scores = score_run(recorder, options.min_visibility, options.min_height,
-                           with_tracks=perception.tracker is not None)
+                           with_tracks=stage.tracker is not None)
         report.update(scores)
         if options.plots:
             report["plots"] = write_plots(recorder, out, options.min_visibility,

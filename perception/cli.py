@@ -17,6 +17,7 @@ _COMMAND_MODULES = (
     "perception.detector.cli",
     "perception.tracking.cli",
     "perception.video_cli",
+    "perception.detector.evaluate",
 )
 _BENCHMARKS = {
     "detector": "perception.detector.bench",

@@ -49,6 +49,8 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
                    help="perception setting, e.g. oracle.box_noise=0.05 or tracker.max_age=15")
     p.add_argument("--min-visibility", type=float, default=0.25, help="scoring: GT visibility")
     p.add_argument("--min-height", type=float, default=10.0, help="scoring: GT height (px)")
+    p.add_argument("--overlap", action=argparse.BooleanOptionalAction, default=True,
+                   help="perceive frame t in a worker process while frame t+1 renders")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -70,7 +72,7 @@ def main(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else runner.default_run_dir(scenario)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")
-    perception = pipeline.build(perception_config(args), scenario.seed)
+    perception = make_perception(perception_config(args), scenario.seed, args.overlap)
     options = runner.RunOptions(frames=args.frames, video=not args.no_video,
                                 draw_gt=args.draw_gt, progress=False if args.quiet else None,
                                 min_visibility=args.min_visibility, min_height=args.min_height)
@@ -78,6 +80,16 @@ def main(args: argparse.Namespace) -> int:
     files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     print_summary(report, out, files)
     return 0
+
+
+def make_perception(config: dict, seed: int, overlap: bool):
+    """The perception stage of a run: inline, or in a worker beside the renderer."""
+    if overlap:
+        from paddysim.overlap import OverlappedPerception
+
+        config["detector"]["threads"] = 1  # one core each: the renderer and the network
+        return OverlappedPerception(config, seed, threads=1)
+    return pipeline.build(config, seed)
 
 
 def parse_value(text: str):

@@ -148,3 +148,19 @@ def test_track_video_on_simulated_footage_scores_against_gt(tmp_path):
     assert report["frames"] == 8 and "tracking" in report and "detection" in report
     assert (dest / "video.mp4").stat().st_size > 0
     assert np.isfinite(report["tracking"]["MOTA"])
+
+
+def test_overlapped_perception_gives_the_same_outputs_as_inline(tmp_path):
+    from paddysim.overlap import OverlappedPerception
+
+    scenario = load_scenario("two_farmers_overlap")
+    config = pipeline.default_config()
+    config["detector"]["kind"] = "oracle"
+    config["oracle"].update(box_noise=0.03, miss_rate=0.1)
+    options = runner.RunOptions(frames=30, video=False, progress=False, plots=False)
+    a = runner.run(scenario, tmp_path / "inline", options, pipeline.build(config, 11))
+    b = runner.run(scenario, tmp_path / "over", options, OverlappedPerception(config, 11))
+    for name in ("det.txt", "tracks.txt"):
+        assert (tmp_path / "inline" / name).read_bytes() == (tmp_path / "over" / name).read_bytes()
+    assert a["tracking"] == b["tracking"] and b["timing"]["overlapped"] is True
+    assert b["timing"]["detect_ms"] >= 0.0

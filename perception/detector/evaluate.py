@@ -1,0 +1,107 @@
+"""Score detectors on a labelled dataset: strict and matched mIoU, precision, recall and
+AP@0.5, overall and per class, with the median time per image — the paper's Table 3 when
+given the improved and the standard model side by side.
+
+``perception evaluate --weights A.pt [--weights B.pt] --data DIR [--json OUT]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from perception.detector.datasets import load_sample, read_dataset
+from perception.errors import InputError
+from perception.metrics.detection import match_detections, summarise
+
+
+def collect(detector, data_dir: str, max_images: int | None = None
+            ) -> tuple[dict[str, np.ndarray], list[float]]:
+    """Run ``detector`` over the dataset: GT and detection rows plus seconds per image."""
+    spec = read_dataset(data_dir)
+    samples = list(spec.samples)[:max_images] if max_images else list(spec.samples)
+    if not samples:
+        raise InputError(f"{data_dir}: the dataset has no images")
+    gt_f, gt_b, gt_c, det_f, det_b, det_s, det_c, times = [], [], [], [], [], [], [], []
+    for i, sample in enumerate(samples, start=1):
+        image, boxes = load_sample(sample, spec.names)
+        t0 = time.perf_counter()
+        dets = detector.detect(image)
+        times.append(time.perf_counter() - t0)
+        for c, x1, y1, x2, y2 in boxes:
+            gt_f.append(i), gt_b.append([x1, y1, x2 - x1, y2 - y1]), gt_c.append(int(c))
+        for x1, y1, x2, y2, s, c in dets:
+            det_f.append(i), det_b.append([x1, y1, x2 - x1, y2 - y1])
+            det_s.append(s), det_c.append(int(c))
+    arrays = {"gt_frame": np.array(gt_f, int), "gt_box": np.array(gt_b, float).reshape(-1, 4),
+              "gt_class": np.array(gt_c, int), "det_frame": np.array(det_f, int),
+              "det_box": np.array(det_b, float).reshape(-1, 4),
+              "det_score": np.array(det_s, float), "det_class": np.array(det_c, int)}
+    return arrays, times
+
+
+def score(arrays: dict[str, np.ndarray], class_names: tuple[str, ...]) -> dict:
+    """Class-agnostic overall scores and class-aware per-class scores."""
+    a = arrays
+    overall = summarise(match_detections(a["gt_frame"], a["gt_box"], a["det_frame"],
+                                         a["det_box"], a["det_score"]))
+    per_class = {}
+    for cid, name in enumerate(class_names):
+        g, d = a["gt_class"] == cid, a["det_class"] == cid
+        per_class[name] = summarise(match_detections(a["gt_frame"][g], a["gt_box"][g],
+                                                     a["det_frame"][d], a["det_box"][d],
+                                                     a["det_score"][d]))
+    return {**overall, "per_class": per_class}
+
+
+def evaluate(detector, data_dir: str, max_images: int | None = None) -> dict:
+    arrays, times = collect(detector, data_dir, max_images)
+    ms = 1000 * float(np.median(times))
+    return {"config": detector.config_name, "images": len(times),
+            "ms_per_image": round(ms, 2), "fps": round(1000 / ms, 2),
+            **score(arrays, tuple(detector.class_names))}
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("evaluate", help="score detectors on a labelled dataset")
+    p.add_argument("--weights", action="append", required=True,
+                   help="a weights file; repeat to compare models side by side")
+    p.add_argument("--data", required=True, help="dataset folder (YOLO txt or VOC XML)")
+    p.add_argument("--max-images", type=int, default=None)
+    p.add_argument("--conf-threshold", type=float, default=0.05,
+                   help="low, so that AP sees the whole precision-recall curve")
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--json", dest="json_out", default=None)
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    from perception.detector import Detector
+
+    results = []
+    for path in args.weights:
+        det = Detector.from_weights(path, threads=args.threads,
+                                    conf_threshold=args.conf_threshold)
+        results.append({"weights": path, **evaluate(det, args.data, args.max_images)})
+    print(f"{'config':<20} {'mIoU':>6} {'matched':>8} {'AP50':>6} {'AP50 pers':>9} "
+          f"{'AP50 buff':>9} {'FPS':>7}")
+    for r in results:
+        pc = r["per_class"]
+        print(f"{r['config']:<20} {r['mIoU']:6.3f} {r['mIoU_matched']:8.3f} {r['AP50']:6.3f} "
+              f"{pc['person']['AP50']:9.3f} {pc['water_buffalo']['AP50']:9.3f} {r['fps']:7.1f}")
+    out = {"results": results}
+    if len(results) == 2:
+        out["speed_ratio_second_over_first"] = round(results[0]["ms_per_image"] /
+                                                     results[1]["ms_per_image"], 3)
+        out["mIoU_difference_second_minus_first"] = round(results[1]["mIoU"] -
+                                                          results[0]["mIoU"], 4)
+    if args.json_out:
+        from pathlib import Path
+
+        tmp = Path(args.json_out).with_suffix(".tmp")
+        tmp.write_text(json.dumps(out, indent=2))
+        tmp.replace(args.json_out)
+    return 0
