@@ -24,6 +24,11 @@ test: $(STAMP)
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow"
 
+# Remake the shipped weights and model cards from scratch (data → training → figures):
+# about 1.5 h on 2 CPU cores. Data and training folders go under data/ (not committed).
+models: $(STAMP)
+	$(BIN)/python -m paddysim.models --data data --out assets/models
+
 lint: $(STAMP)
 	$(BIN)/ruff check paddysim perception tests
 

@@ -1,0 +1,150 @@
+"""Remake the shipped models from scratch (``make models``): generate the data, train the
+improved and the standard lite detectors and the appearance encoder, measure them on
+held-out data, and write the weights with their model cards into ``assets/models/``.
+
+``python -m paddysim.models [--data data] [--out assets/models] [--step NAME]``
+
+Every step is a project command (recorded verbatim in the cards) and is resumable: the
+dataset generator and the trainer pick up where a killed run stopped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+BIN = Path(sys.executable).parent
+TRAIN_IMAGES, HELDOUT_IMAGES = 2400, 400
+TRAIN_SEED, HELDOUT_SEED = 1, 1001
+EPOCHS, BATCH, IMG = 16, 8, 416
+
+
+def steps(data: Path) -> dict[str, list[str]]:
+    """Step name → the command it runs."""
+    pd, pc = str(BIN / "paddysim"), str(BIN / "perception")
+    return {
+        "data": [pd, "dataset", "--images", str(TRAIN_IMAGES), "--out", str(data / "train"),
+                 "--seed", str(TRAIN_SEED), "--workers", "2", "--crops",
+                 "--frames-per-episode", "12", "--quiet"],
+        "heldout": [pd, "dataset", "--images", str(HELDOUT_IMAGES), "--out",
+                    str(data / "heldout"), "--seed", str(HELDOUT_SEED), "--workers", "2",
+                    "--frames-per-episode", "10", "--quiet"],
+        "anchors": [pc, "anchors", str(data / "train"), "--k", "6"],
+        "paddy-lite": [pc, "train", "--data", str(data / "train"), "--config",
+                       "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite"),
+                       "--epochs", str(EPOCHS), "--batch-size", str(BATCH), "--img-size",
+                       str(IMG), "--quiet"],
+        "lite": [pc, "train", "--data", str(data / "train"), "--config", "yolov3-lite",
+                 "--out", str(data / "yolov3-lite"), "--epochs", str(EPOCHS), "--batch-size",
+                 str(BATCH), "--img-size", str(IMG), "--quiet"],
+        "encoder": [pc, "train-encoder", "--crops", str(data / "train" / "crops"), "--out",
+                    str(data / "encoder"), "--quiet"],
+        "table3": [pc, "evaluate", "--weights", str(data / "yolov3-lite" / "best.pt"),
+                   "--weights", str(data / "yolov3-paddy-lite" / "best.pt"), "--data",
+                   str(data / "heldout"), "--json", str(data / "table3.json")],
+    }
+
+
+def run_step(name: str, cmd: list[str], log: dict, data: Path) -> None:
+    print(f"[models] {name}: {shlex.join(cmd)}", flush=True)
+    t0 = time.time()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.time() - t0
+    (data / f"{name}.log").write_text(proc.stdout + proc.stderr)
+    if proc.returncode != 0:
+        raise SystemExit(f"[models] step {name} failed (exit {proc.returncode}); see "
+                         f"{data / (name + '.log')}")
+    log[name] = {"command": shlex.join(cmd), "wall_s": round(wall, 1),
+                 "stdout_tail": proc.stdout.strip().splitlines()[-12:]}
+    (data / "models-log.json").write_text(json.dumps(log, indent=2))
+
+
+def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
+    from perception.detector.weights import read_weights_file
+
+    train_dir = data / name
+    summary = json.loads((train_dir / "summary.json").read_text())
+    weights = read_weights_file(train_dir / "best.pt")
+    shutil.copyfile(train_dir / "best.pt", out / f"{name}.pt")
+    shutil.copyfile(train_dir / "loss.png", out / f"{name}-loss.png")
+    anchors = weights["anchors"].round().int().tolist()
+    table = json.loads((data / "table3.json").read_text()) if (data / "table3.json").exists() \
+        else {"results": []}
+    ev = next((r for r in table["results"] if r["config"] == name), None)
+    key = "paddy-lite" if name == "yolov3-paddy-lite" else "lite"
+    lines = [
+        f"# Model card: `{name}.pt`", "",
+        f"- **Network**: `{name}` ({'improved, 2 scales (13, 26)' if 'paddy' in name else 'standard, 3 scales (13, 26, 52)'}), input {summary['img_size']} px, classes person, water_buffalo.",
+        f"- **Data**: `{log['data']['command']}` (seed {TRAIN_SEED}); the trainer's seeded 65 % / 35 % split.",
+        f"- **Recipe**: `{log[key]['command']}` — flips, Adam 1e-3, LR halved after 2 epochs without validation improvement, early stop after 3, best epoch kept; batch {BATCH} (the paper used 2; on 2 CPU cores 8 is as fast per image and steadier).",
+        f"- **Anchors** (k-means, 1 − IoU, px at {summary['img_size']}): {anchors}",
+        f"- **Epochs run**: {summary['epochs_run']} (best epoch {summary['best_epoch']}, stopped early: {summary['stopped_early']}); wall time {log[key]['wall_s'] / 60:.1f} min on 2 CPU cores.",
+        f"- **Best validation loss**: {summary['best_val_loss']:.3f}; per scale: "
+        + ", ".join(f"{k} {v:.3f}" for k, v in summary["best_val_per_scale"].items()),
+        f"- **Loss curve**: `{name}-loss.png`", "",
+    ]
+    if ev:
+        pc = ev["per_class"]
+        lines += [
+            f"## Held-out figures ({ev['images']} images, `{log['heldout']['command']}`)", "",
+            f"Measured with `{log['table3']['command']}`:", "",
+            "| | strict mIoU | matched mIoU | AP50 | precision | recall |",
+            "|---|---|---|---|---|---|",
+            f"| all | {ev['mIoU']:.3f} | {ev['mIoU_matched']:.3f} | {ev['AP50']:.3f} | {ev['precision']:.3f} | {ev['recall']:.3f} |",
+        ]
+        for cls in ("person", "water_buffalo"):
+            c = pc[cls]
+            lines.append(f"| {cls} | {c['mIoU']:.3f} | {c['mIoU_matched']:.3f} | {c['AP50']:.3f} | {c['precision']:.3f} | {c['recall']:.3f} |")
+        lines += ["", f"Median {ev['ms_per_image']} ms per 640x480 image ({ev['fps']} FPS, 2 threads, including letterbox and NMS).", ""]
+    lines += ["Remake: `make models` (runs `python -m paddysim.models`).", ""]
+    (out / f"{name}.md").write_text("\n".join(lines))
+
+
+def _card_encoder(data: Path, out: Path, log: dict) -> None:
+    metrics = json.loads((data / "encoder" / "metrics.json").read_text())
+    shutil.copyfile(data / "encoder" / "encoder.pt", out / "encoder.pt")
+    lines = [
+        "# Model card: `encoder.pt` (deep SORT appearance descriptor)", "",
+        f"- **Data**: identity crops from `{log['data']['command']}` (one identity = one actor "
+        "in one episode, many views).",
+        f"- **Training**: `{log['encoder']['command']}`; wall time "
+        f"{log['encoder']['wall_s'] / 60:.1f} min on 2 CPU cores.",
+        f"- **Metrics** (`metrics.json`): ```{json.dumps(metrics)}```", "",
+        "Remake: `make models`.", "",
+    ]
+    (out / "encoder.md").write_text("\n".join(lines))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m paddysim.models", description=__doc__)
+    ap.add_argument("--data", default="data")
+    ap.add_argument("--out", default="assets/models")
+    ap.add_argument("--step", action="append", default=None,
+                    help="run only these steps (default: all, in order)")
+    ap.add_argument("--cards-only", action="store_true")
+    args = ap.parse_args(argv)
+    data, out = Path(args.data), Path(args.out)
+    data.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    log_path = data / "models-log.json"
+    log = json.loads(log_path.read_text()) if log_path.exists() else {}
+    if not args.cards_only:
+        for name, cmd in steps(data).items():
+            if args.step is None or name in args.step:
+                run_step(name, cmd, log, data)
+    for name in ("yolov3-paddy-lite", "yolov3-lite"):
+        if (data / name / "summary.json").exists():
+            _card_detector(name, data, out, log)
+    if (data / "encoder" / "metrics.json").exists():
+        _card_encoder(data, out, log)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
