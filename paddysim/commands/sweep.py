@@ -1,0 +1,90 @@
+"""`paddysim sweep --scenarios A,B --seeds 0-99 [--set key=v1,v2]… --out DIR`: a grid of
+closed-loop runs, one row each in DIR/results.csv, aggregated in DIR/summary.md.
+
+Every combination of scenario × seed × the ``--set`` values is one run (no video unless
+``--video``), its report.json kept in DIR/runs/<key>/. Running the same command again
+skips the runs already in results.csv with status ok and retries the failed ones.
+Each run uses one thread (detector.threads and encoder.threads default to 1 here; the
+runs are the parallelism), ``--workers`` runs at a time.
+Exit codes: 0 every run finished ok (now or earlier), 1 some run failed (each is recorded
+with its error; the others still ran), 2 bad input (nothing ran).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from paddysim.commands.run import _positive
+from perception.errors import InputError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``paddysim sweep``."""
+    p = subparsers.add_parser(
+        "sweep", help="a grid of runs (scenarios × seeds × settings) into one table",
+        description="Run every combination of scenarios, seeds and --set values as an "
+                    "independent closed-loop run; rows in OUT/results.csv, aggregates in "
+                    "OUT/summary.md. Resumable: the same command again skips finished runs. "
+                    "Exit 0 all ok, 1 some run failed, 2 bad input.")
+    p.add_argument("--scenarios", required=True, metavar="A,B",
+                   help="shipped scenario names or scenario files, comma-separated")
+    p.add_argument("--seeds", default=None, metavar="0-99",
+                   help="seeds: a range A-B, a list 0,3,5, or both (default: each "
+                        "scenario's own seed)")
+    p.add_argument("--set", dest="settings", action="append", default=[],
+                   metavar="KEY=V1,V2",
+                   help="a perception setting and its values, e.g. tracker.max_age=15,30 "
+                        "(repeat for a cartesian product); the detector is "
+                        "detector.kind=yolo|oracle")
+    p.add_argument("--frames", type=_positive(int), default=None,
+                   help="camera frames per run (default: the scenario's duration)")
+    p.add_argument("--backend", choices=["local", "ray"], default="local",
+                   help="local process pool (default) or Ray tasks")
+    p.add_argument("--workers", type=_positive(int), default=None,
+                   help="runs at a time (default: the core count; with --address: no cap)")
+    p.add_argument("--address", default=None,
+                   help="Ray cluster to join (e.g. auto or HOST:6379); default: a local Ray")
+    p.add_argument("--out", required=True, help="sweep folder (results.csv, summary.md, runs/)")
+    p.add_argument("--timeout", type=_positive(float), default=None,
+                   help="seconds after which a run is killed and recorded failed (local)")
+    p.add_argument("--video", action="store_true", help="also write each run's video.mp4")
+    p.add_argument("--keep-files", action="store_true",
+                   help="keep each run's gt/det/tracks files, not only report.json")
+    p.add_argument("--min-visibility", type=float, default=0.25, help="scoring: GT visibility")
+    p.add_argument("--min-height", type=float, default=10.0, help="scoring: GT height (px)")
+    p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    from paddysim.sweep import make_backend, make_plan, run_sweep
+    from paddysim.sweep.plan import split_names
+
+    plan = make_plan(split_names(args.scenarios), args.out, seeds=args.seeds,
+                     settings=args.settings, frames=args.frames,
+                     min_visibility=args.min_visibility, min_height=args.min_height,
+                     video=args.video, keep_files=args.keep_files)
+    workers = args.workers
+    if workers is None and not (args.backend == "ray" and args.address):
+        workers = os.cpu_count() or 1
+    backend = make_backend(args.backend, workers, args.address, args.timeout)
+    if args.dry_run:
+        for spec in plan.specs:
+            extra = " ".join(f"{k}={v}" for k, v in spec.settings.items())
+            print(f"{spec.key}  {spec.scenario} seed {spec.seed} {extra}".rstrip())
+        print(f"{len(plan.specs)} runs")
+        return 0
+    if not plan.specs:
+        raise InputError("the grid is empty")
+    outcome = run_sweep(plan, backend, progress=False if args.quiet else None)
+    print(f"sweep {args.out}: {outcome.total} runs — {outcome.ok} ran ok, "
+          f"{outcome.failed} failed, {outcome.skipped} already done — "
+          f"{outcome.wall_s:.1f} s on {backend.name} ({workers or 'cluster'} workers)")
+    print(f"  results: {outcome.csv}" + (f", {outcome.parquet}" if outcome.parquet else ""))
+    if outcome.summary:
+        print(f"  summary: {outcome.summary}")
+    if outcome.failed:
+        print(f"  {outcome.failed} runs failed: see the error column of results.csv")
+    return outcome.exit_code

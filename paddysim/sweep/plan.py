@@ -1,0 +1,86 @@
+"""A sweep's plan from its command-line inputs: every input checked (unknown scenario,
+unknown ``--set`` key, bad seed range → InputError, before anything runs) and the grid
+expanded into run specs that carry their validated scenario."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from paddysim.sweep.grid import (
+    RunOptionsSpec,
+    RunSpec,
+    check_setting_keys,
+    expand,
+    parse_seeds,
+    parse_settings,
+)
+from perception.errors import InputError
+
+
+@dataclass
+class SweepPlan:
+    """The runs of one sweep and where they go."""
+
+    out_dir: Path
+    specs: list[RunSpec]
+    setting_keys: list[str]
+
+
+def split_names(text: str) -> list[str]:
+    """``A,B`` → [A, B] (blanks dropped, order kept, duplicates once)."""
+    return list(dict.fromkeys(n.strip() for n in str(text).split(",") if n.strip()))
+
+
+def make_plan(scenarios: Sequence[str], out_dir: str | os.PathLike, seeds: str | None = None,
+              settings: Sequence[str] = (), frames: int | None = None,
+              min_visibility: float = 0.25, min_height: float = 10.0, video: bool = False,
+              keep_files: bool = False) -> SweepPlan:
+    """Check the inputs and expand the grid. ``seeds`` None: each scenario's own seed."""
+    from paddysim.scenario import load_scenario
+
+    if not scenarios:
+        raise InputError("--scenarios: give at least one scenario name or file")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
+    if frames is not None and int(frames) < 1:
+        raise InputError(f"--frames {frames}: must be 1 or more")
+    seed_list = parse_seeds(seeds) if seeds is not None else None
+    grid = parse_settings(settings)
+    check_setting_keys(grid)
+    loaded = {name: load_scenario(name) for name in scenarios}
+    seeds_by = {name: seed_list if seed_list is not None else [sc.seed]
+                for name, sc in loaded.items()}
+    options = RunOptionsSpec(frames=int(frames) if frames is not None else None,
+                             min_visibility=float(min_visibility), min_height=float(min_height))
+    specs = expand(list(scenarios), seeds_by, grid, options)
+    check_weights(specs)
+    for spec in specs:
+        scenario = loaded[spec.scenario].with_overrides(seed=spec.seed)
+        spec.scenario_data = scenario.data
+        spec.scenario_source = str(scenario.source)
+        spec.run_dir = str((out / "runs" / spec.key).resolve())
+        spec.video, spec.keep_files = video, keep_files or video
+    return SweepPlan(out, specs, list(grid))
+
+
+def check_weights(specs: Sequence[RunSpec]) -> None:
+    """InputError when a run would use the YOLO detector and its weights are missing (the
+    one failure every such run would share, so it is caught before anything runs)."""
+    from paddysim import pipeline
+    from paddysim.sweep.worker import perception_config
+
+    seen: set[str] = set()
+    for spec in specs:
+        det = perception_config(spec.settings)["detector"]
+        weights = str(det["weights"] or pipeline.DEFAULT_WEIGHTS)
+        if det["kind"] != "yolo" or weights in seen:
+            continue
+        if not Path(weights).is_file():
+            raise InputError(f"{weights}: no detector weights there (detector.kind=yolo is "
+                             "the default); give --set detector.weights=FILE, run `make "
+                             "models`, or use --set detector.kind=oracle")
+        seen.add(weights)
