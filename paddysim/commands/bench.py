@@ -7,6 +7,9 @@ import importlib
 
 BENCHMARKS = {
     "sim": "paddysim.bench.sim",
+    "env": "paddysim.bench.env",
+    "loop": "paddysim.bench.loop",
+    "sweep": "paddysim.bench.sweep",
 }
 
 

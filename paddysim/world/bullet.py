@@ -161,7 +161,7 @@ def align_z_to(direction: np.ndarray) -> np.ndarray:
     z = np.array([0.0, 0.0, 1.0])
     v = np.cross(z, d)
     c = float(np.dot(z, d))
-    if np.linalg.norm(v) < 1e-9:
+    if np.linalg.norm(v) < 1e-9 or 1.0 + c < 1e-9:  # (anti)parallel: 1 / (1 + c) blows up
         return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
     vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
     return np.eye(3) + vx + vx @ vx * (1.0 / (1.0 + c))

@@ -35,9 +35,13 @@ class Path:
 
     def point_at(self, s: float) -> np.ndarray:
         """Position (2,) at arc length ``s`` (clamped to the path)."""
-        s = float(np.clip(s, 0.0, self.length))
-        return np.array([np.interp(s, self.s, self.points[:, 0]),
-                         np.interp(s, self.s, self.points[:, 1])])
+        s = min(max(float(s), 0.0), self.length)
+        # interpolate within the bracketing segment only: the same numbers as over the
+        # whole polyline, without scanning it (this runs every world step)
+        i = int(np.searchsorted(self.s, s, side="right"))
+        lo, hi = max(i - 1, 0), min(i + 1, len(self.s))
+        xs, pts = self.s[lo:hi], self.points[lo:hi]
+        return np.array([np.interp(s, xs, pts[:, 0]), np.interp(s, xs, pts[:, 1])])
 
     def heading_at(self, s: float) -> float:
         """Tangent direction (rad) at arc length ``s``."""

@@ -1,0 +1,318 @@
+"""``paddysim/PaddyAvoid-v0``: drive a rice transplanter along its path past farmers and
+water buffaloes, seeing them through ground truth, deep SORT's tracks or the camera image."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from paddysim import groundtruth
+from paddysim import pipeline as perception_pipeline
+from paddysim.envs import observation as ob
+from paddysim.envs.config import merge
+from paddysim.envs.geometry import FRONT, REAR
+from paddysim.envs.randomize import jitter
+from paddysim.envs.reward import StepOutcome, is_collision, reward
+from paddysim.envs.step_aside import StepAside
+from paddysim.rng import stream
+from paddysim.scenario import load_scenario
+from paddysim.world.world import World
+from perception.errors import InputError
+
+DISCRETE_ACTIONS = ("go", "slow", "stop")
+
+
+def perception_config(user: dict | None) -> dict:
+    """Pipeline settings for ``obs="tracks"``: the pipeline's defaults, with a noisy oracle
+    detector when the shipped YOLO weights are missing, then the user's settings."""
+    base = perception_pipeline.default_config()
+    if not perception_pipeline.DEFAULT_WEIGHTS.is_file():
+        base["detector"]["kind"] = "oracle"
+        base["oracle"].update(box_noise=0.05, miss_rate=0.1, false_positives=0.05)
+    return perception_pipeline.merge_config(user, base, "PaddyAvoid config.perception")
+
+
+class PaddyAvoidEnv(gym.Env):
+    """
+    ## Description
+
+    A 4-row riding rice transplanter follows its GPS path (pure pursuit) across a flooded
+    paddy field while farmers and water buffaloes move in front of it, as a paddysim
+    scenario scripts them. The agent sets the machine's target speed and a lateral offset
+    from the path, at the camera rate (10 Hz by default), and must get ``goal_distance`` m
+    along the path without hitting anyone. It may see the obstacles as the simulator knows
+    them (``obs="ground_truth"``), as the paper's perception stack reports them (deep SORT's
+    confirmed tracks, ``obs="tracks"``) or as pixels (``obs="image"``), so the same policy
+    can be scored with perfect and with real perception: the difference in collision rate
+    is the *perception gap* (``paddysim eval-policy``).
+
+    ## Action Space
+
+    ``action="continuous"`` (default): ``Box([0, -L], [v_max, L], (2,), float32)`` — target
+    speed (m/s) and lateral offset (m, + = left) of the path the controller follows
+    (``L = max_lateral_offset``). ``action="discrete"``: ``Discrete(3)`` — 0 go (the
+    scenario's cruise speed), 1 slow (``slow_fraction`` of it), 2 stop; no offset.
+    The machine reaches a new speed with a 0.6 s lag and steers at most 0.8 rad/s.
+
+    ## Observation Space
+
+    ``"ground_truth"`` and ``"tracks"``: ``Dict(obstacles=Box(K, 11), machine=Box(3))``,
+    float32. Each obstacle row, nearest first (absent rows all zero): present, person,
+    water_buffalo, x ahead, y left (m, machine frame, origin under the rear axle), relative
+    velocity vx, vy (m/s), image box x1, y1, x2, y2 (divided by the image size; zeros when
+    out of view). ``machine``: speed (m/s), cross-track error (m), progress (0..1 of
+    ``goal_distance``). Ground truth lists every actor (also outside the camera's view);
+    tracks list deep SORT's confirmed tracks with a ground position, velocity estimated from
+    their positions. ``"image"``: the camera frame, ``Box(0, 255, (H, W, 3), uint8)`` with
+    ``image_size = [W, H]``.
+
+    ## Rewards
+
+    Per step: ``progress`` x metres gained along the path; ``near_miss`` x (1 - d /
+    ``near_miss_distance``) per second while the bodies are closer than that;
+    ``off_path`` x |cross-track error| per second; ``collision`` once on a collision
+    (bodies closer than ``collision.safety_radius``, PyBullet closest points, while the
+    machine drives towards the actor at ``collision.min_speed`` or more: a farmer who
+    walks into a machine standing still is no collision). No living cost and no bonus for
+    ending, so ending an episode early never pays.
+
+    ## Starting State
+
+    The machine stands at the scenario's start (its pass and distance along it) at cruise
+    speed. The actors start as the scenario says; with ``randomize.enabled`` (default) each
+    start is jittered, walking speeds are scaled and each script is delayed, drawn from the
+    episode's seed (see :mod:`paddysim.envs.randomize`). ``reset(seed=...)`` makes the
+    episode reproducible: it seeds the world (GPS noise, wheel slip, looks, oracle noise).
+
+    ## Episode End
+
+    Terminated on a collision or when the machine has gone ``goal_distance`` m along the
+    path (or reached its end). Truncated when ``time_limit`` s of simulated time have passed.
+
+    ## Arguments
+
+    ``gymnasium.make("paddysim/PaddyAvoid-v0", scenario="crossing_farmer", obs="tracks",
+    render_mode="rgb_array", **config)`` — ``scenario`` a shipped name or a file; ``obs``
+    ground_truth | tracks | image; ``render_mode`` None or "rgb_array" (the camera frame);
+    ``config`` a partial dict and/or keyword settings merged into
+    :func:`paddysim.envs.default_config` (an unknown key is an error naming it).
+    ``step_aside={"enabled": True}`` makes farmers step out of the machine's way.
+    ``info`` carries ``min_distance`` (m), ``time_to_collision`` (s, inf when not closing),
+    ``collision``, ``near_miss``, ``reached_goal``, ``tracks`` (deep SORT's output, obs
+    "tracks"), ``ground_truth`` (every actor's class, position, velocity and distance) and
+    ``reward_parts``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, scenario: str | None = None, obs: str | None = None,
+                 render_mode: str | None = None, config: dict | None = None,
+                 **settings: Any) -> None:
+        if scenario is not None:
+            settings["scenario"] = scenario
+        if obs is not None:
+            settings["obs"] = obs
+        self.config = cfg = merge(config, **settings)
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise InputError(f"PaddyAvoid: render_mode {render_mode!r} is not one of None, "
+                             f"{', '.join(self.metadata['render_modes'])}")
+        self.render_mode = render_mode
+        self.obs_mode = cfg["obs"]
+        base = load_scenario(cfg["scenario"])
+        size = tuple(cfg["image_size"]) if self.obs_mode == "image" else None
+        self._scenario = base.with_overrides(size=size, reflections=cfg["reflections"])
+        data = self._scenario.data
+        self.world_dt = float(data["time_step"])
+        rate = cfg["policy_frequency"] or float(data["camera"]["rate"])
+        self.substeps = max(1, round(1.0 / (rate * self.world_dt)))
+        self.dt = self.substeps * self.world_dt
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.dt}
+        self.cruise_speed = min(float(data["transplanter"]["speed"]), cfg["v_max"])
+        self._renders = self.obs_mode in ("tracks", "image") or render_mode == "rgb_array"
+        checked = perception_config(cfg["perception"])  # a bad key fails in every mode
+        self._perception_cfg = checked if self.obs_mode == "tracks" else None
+        k = cfg["max_obstacles"]
+        if cfg["action"] == "discrete":
+            self.action_space = spaces.Discrete(len(DISCRETE_ACTIONS))
+        else:
+            off = cfg["max_lateral_offset"]
+            self.action_space = spaces.Box(np.array([0.0, -off], np.float32),
+                                           np.array([cfg["v_max"], off], np.float32),
+                                           dtype=np.float32)
+        if self.obs_mode == "image":
+            cam = self._scenario.data["camera"]
+            self.observation_space = ob.image_space(cam["width"], cam["height"])
+        else:
+            self.observation_space = ob.feature_space(k)
+        self.world: World | None = None
+        self.perception = None
+        self._tracks = ob.TrackFeatures(k, self.dt)
+        self._step_aside = StepAside(cfg["step_aside"]) if cfg["step_aside"]["enabled"] \
+            else None
+        self._frame = None
+
+    # --- episode ----------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        world_seed = int(self.np_random.integers(0, 2**31 - 1))
+        scenario = self._scenario.with_overrides(seed=world_seed)
+        if self.config["randomize"]["enabled"]:
+            scenario = jitter(scenario, stream(world_seed, "env-randomize"),
+                              self.config["randomize"])
+        if self.world is not None:
+            self.world.close()
+        self.world = World(scenario, render=self._renders, use_egl=self._renders)
+        self._truth_features = ob.GroundTruthFeatures(self.config["max_obstacles"],
+                                                      self.world.camera_cfg, self.world.actors)
+        if self._perception_cfg is not None:
+            self.perception = perception_pipeline.PerceptionPipeline(self._perception_cfg,
+                                                                     world_seed)
+        self._tracks.reset()
+        if self._step_aside is not None:
+            self._step_aside.reset()
+        self.t = 0.0
+        self.episode_seed = world_seed
+        status = self.world.status()
+        self._s0 = self._s = status.s
+        obs, extra = self._observe(status)
+        d = self._distances()
+        return obs, self._info(status, d, False, extra)
+
+    def step(self, action):
+        assert self.world is not None, "call reset() before step()"
+        world = self.world
+        speed, offset = self._decode(action)
+        world.lateral_offset = offset
+        for _ in range(self.substeps):
+            world.step(speed)
+        if self._step_aside is not None:
+            self._step_aside.update(world)
+        self.t += self.dt
+        status = world.status()
+        gained, self._s = status.s - self._s, status.s
+        d = self._distances()
+        d_min = float(d.min()) if len(d) else float("inf")
+        collision = is_collision(d, self._ahead_of_middle(), world.machine.state.speed,
+                                 self.config)
+        reached = self._progress_m() >= self.config["goal_distance"] or \
+            world.follower.s >= world.path.length - 0.35
+        terminated = collision or reached
+        truncated = not terminated and self.t >= self.config["time_limit"] - 1e-9
+        obs, extra = self._observe(status)
+        r, parts = reward(StepOutcome(gained, d_min, status.cross_track, collision, self.dt),
+                          self.config)
+        info = self._info(status, d, collision, extra)
+        info["reached_goal"] = bool(reached and not collision)
+        info["reward_parts"] = parts
+        return obs, r, terminated, truncated, info
+
+    def _decode(self, action) -> tuple[float, float]:
+        if isinstance(self.action_space, spaces.Discrete):
+            a = int(np.asarray(action).item())
+            if not 0 <= a < len(DISCRETE_ACTIONS):
+                raise ValueError(f"PaddyAvoid: action {a} is not in 0..2 (go, slow, stop)")
+            return (self.cruise_speed, self.cruise_speed * self.config["slow_fraction"],
+                    0.0)[a], 0.0
+        a = np.clip(np.asarray(action, np.float64).reshape(2), self.action_space.low,
+                    self.action_space.high)
+        return float(a[0]), float(a[1])
+
+    def _progress_m(self) -> float:
+        return self._s - self._s0
+
+    def _distances(self) -> np.ndarray:
+        """Body-to-body distance (m) per actor: PyBullet closest points where it can
+        matter (within the near-miss distance, with a margin), a centre estimate beyond."""
+        c = self.config
+        near = max(c["collision"]["safety_radius"], c["reward"]["near_miss_distance"])
+        return self.world.min_distances(query_radius=near + 1.0)
+
+    def _ahead_of_middle(self) -> np.ndarray:
+        """Each actor's distance (m) ahead of the machine's middle, along its heading."""
+        st = self.world.machine.state
+        c, s = np.cos(st.yaw), np.sin(st.yaw)
+        mid = (FRONT + REAR) / 2
+        return np.array([c * (a.motion.x - st.x) + s * (a.motion.y - st.y) - mid
+                         for a in self.world.actors])
+
+    def _machine_velocity(self) -> np.ndarray:
+        st = self.world.machine.state
+        return st.speed * np.array([np.cos(st.yaw), np.sin(st.yaw)])
+
+    # --- observation and info ---------------------------------------------------------
+    def _observe(self, status) -> tuple[Any, dict]:
+        world, extra = self.world, {"tracks": [], "frame_truth": None}
+        self._frame = None
+        if self.obs_mode == "image":
+            self._frame = world.render()
+            return self._frame.rgb, extra
+        st = world.machine.state
+        vel = self._machine_velocity()
+        if self.obs_mode == "tracks":
+            frame = self._frame = world.render()
+            gts = groundtruth.compute(frame, world.actors, world.uid_to_actor)
+            result = self.perception(frame, gts)
+            extra = {"tracks": list(result.tracks), "frame_truth": gts}
+            h, w = frame.rgb.shape[:2]
+            obstacles = self._tracks(result.tracks, st.xy, st.yaw, vel, w, h)
+        else:
+            obstacles = self._truth_features(world, vel)
+        progress = self._progress_m() / self.config["goal_distance"]
+        return {"obstacles": obstacles,
+                "machine": ob.machine_features(st.speed, status.cross_track, progress)}, extra
+
+    def _time_to_collision(self, d: np.ndarray) -> float:
+        st = self.world.machine.state
+        centre = st.xy + (FRONT + REAR) / 2 * np.array([np.cos(st.yaw), np.sin(st.yaw)])
+        vel = self._machine_velocity()
+        best = float("inf")
+        for gap, actor in zip(d, self.world.actors, strict=True):
+            rel_p, rel_v = actor.motion.xy - centre, actor.motion.velocity - vel
+            dist = float(np.hypot(*rel_p))
+            closing = -float(rel_p @ rel_v) / max(dist, 1e-6)
+            if gap <= 0:
+                best = 0.0
+            elif closing > 1e-6:
+                best = min(best, float(gap) / closing)
+        return best
+
+    def _info(self, status, d: np.ndarray, collision: bool, extra: dict) -> dict:
+        world = self.world
+        d_min = float(d.min()) if len(d) else float("inf")
+        boxes = {g.actor_id: g.visible_box for g in extra["frame_truth"] or []}
+        truth = [{"actor_id": a.actor_id, "class_name": a.class_name,
+                  "xy": (float(a.motion.x), float(a.motion.y)),
+                  "velocity": (float(a.motion.velocity[0]), float(a.motion.velocity[1])),
+                  "distance": float(dist), "visible_box": boxes.get(a.actor_id)}
+                 for a, dist in zip(world.actors, d, strict=True)]
+        return {
+            "t": self.t,
+            "progress_m": self._progress_m(),
+            "speed": float(world.machine.state.speed),
+            "cross_track": float(status.cross_track),
+            "min_distance": d_min,
+            "time_to_collision": self._time_to_collision(d),
+            "collision": bool(collision),
+            "near_miss": bool(d_min < self.config["reward"]["near_miss_distance"]),
+            "reached_goal": False,
+            "tracks": extra["tracks"],
+            "ground_truth": truth,
+            "reward_parts": {"progress": 0.0, "near_miss": 0.0, "off_path": 0.0,
+                             "collision": 0.0},
+        }
+
+    # --- rendering ----------------------------------------------------------------------
+    def render(self):
+        if self.render_mode != "rgb_array" or self.world is None:
+            return None
+        if self._frame is None:
+            self._frame = self.world.render()
+        return self._frame.rgb
+
+    def close(self) -> None:
+        if self.world is not None:
+            self.world.close()
+            self.world = None

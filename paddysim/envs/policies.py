@@ -1,0 +1,142 @@
+"""Baseline policies for PaddyAvoid: ``always_go``, ``stop_if_in_path``, ``slow_down_by_ttc``.
+
+A policy is a callable ``obs -> action`` with a ``reset()``; it reads only the observation
+(the ``obstacles`` / ``machine`` features), never ``info``, so the same policy runs on
+ground truth and on deep SORT's tracks and the difference is perception's alone. Build one
+with :func:`make` for an env: it answers in the env's action space (continuous speed and
+zero offset, or discrete go / slow / stop).
+
+- ``always_go``: cruise speed whatever it sees.
+- ``stop_if_in_path``: stop while any obstacle is in the machine's lane, from just behind
+  its rear to ``stop_distance`` m ahead of its front; go again ``resume_delay`` s after the
+  lane is clear.
+- ``slow_down_by_ttc``: for each obstacle ahead whose time in the lane overlaps the time
+  the machine takes to pass it (constant velocities), the time to collision (when the
+  machine's front reaches it, or when it enters the lane if later);
+  full speed above ``ttc_slow`` s, stop below ``ttc_stop`` s (or closer than ``min_gap`` m),
+  linear in between.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from paddysim.envs.geometry import FRONT, HALF_WIDTH, REAR
+from perception.errors import InputError
+
+LANE = HALF_WIDTH + 0.45 + 0.3  # m: half width + a farmer's radius + a margin
+
+
+class Policy:
+    """Base: ``speed(obs)`` in m/s → the env's action."""
+
+    def __init__(self, env) -> None:
+        base = getattr(env, "unwrapped", env)
+        self.cruise = float(base.cruise_speed)
+        self.dt = float(base.dt)
+        self.discrete = base.config["action"] == "discrete"
+        self.slow = self.cruise * float(base.config["slow_fraction"])
+
+    def reset(self) -> None:
+        """Forget any state at the start of an episode."""
+
+    def speed(self, obs) -> float:
+        raise NotImplementedError
+
+    def __call__(self, obs):
+        v = self.speed(obs)
+        if self.discrete:
+            if v >= 0.5 * (self.cruise + self.slow):
+                return 0
+            return 1 if v > 0.5 * self.slow else 2
+        return np.array([v, 0.0], np.float32)
+
+
+def _present(obs) -> np.ndarray:
+    o = obs["obstacles"]
+    return o[o[:, 0] > 0.5]
+
+
+class AlwaysGo(Policy):
+    def speed(self, obs) -> float:
+        return self.cruise
+
+
+class StopIfInPath(Policy):
+    def __init__(self, env, stop_distance: float = 6.0, resume_delay: float = 1.0,
+                 lane: float = LANE) -> None:
+        super().__init__(env)
+        self.stop_distance, self.resume_delay, self.lane = stop_distance, resume_delay, lane
+        self._clear_for = np.inf
+
+    def reset(self) -> None:
+        self._clear_for = np.inf
+
+    def speed(self, obs) -> float:
+        o = _present(obs)
+        x, y = o[:, 3], o[:, 4]
+        blocked = np.any((np.abs(y) < self.lane) & (x > REAR - 0.6)
+                         & (x < FRONT + self.stop_distance))
+        self._clear_for = 0.0 if blocked else self._clear_for + self.dt
+        return self.cruise if self._clear_for >= self.resume_delay else 0.0
+
+
+class SlowDownByTtc(Policy):
+    def __init__(self, env, ttc_stop: float = 2.5, ttc_slow: float = 8.0,
+                 min_gap: float = 1.0, lane: float = LANE) -> None:
+        super().__init__(env)
+        self.ttc_stop, self.ttc_slow, self.min_gap, self.lane = ttc_stop, ttc_slow, min_gap, lane
+
+    def ttc(self, obs) -> float:
+        """The smallest time to collision (s) over the obstacles ahead; 0 when one is
+        closer than ``min_gap`` (or under the machine), inf when none is closing."""
+        o = _present(obs)
+        best = np.inf
+        for x, y, vx, vy in o[:, 3:7]:
+            if x < REAR - 0.6:
+                continue  # behind the machine
+            gap = x - FRONT
+            if gap < self.min_gap:
+                if abs(y) < self.lane:
+                    return 0.0
+                continue
+            closing = -vx  # relative velocity: negative vx approaches
+            if closing <= 0.05:
+                continue
+            # the machine spans the obstacle's x from t_a to t_l; the obstacle is in the
+            # lane from t_in to t_out: a collision needs the two to overlap
+            t_a, t_l = gap / closing, (x - REAR) / closing
+            if abs(vy) < 1e-3:
+                t_in, t_out = (0.0, np.inf) if abs(y) < self.lane else (np.inf, -np.inf)
+            else:
+                t1, t2 = (-self.lane - y) / vy, (self.lane - y) / vy
+                t_in, t_out = max(min(t1, t2), 0.0), max(t1, t2)
+            if t_in <= t_l and t_out >= t_a:
+                best = min(best, max(t_a, t_in))
+        return best
+
+    def speed(self, obs) -> float:
+        ttc = self.ttc(obs)
+        share = (ttc - self.ttc_stop) / (self.ttc_slow - self.ttc_stop)
+        return self.cruise * float(np.clip(share, 0.0, 1.0)) if np.isfinite(ttc) \
+            else self.cruise
+
+
+POLICIES: dict[str, Callable] = {
+    "always_go": AlwaysGo,
+    "stop_if_in_path": StopIfInPath,
+    "slow_down_by_ttc": SlowDownByTtc,
+}
+
+
+def make(name: str, env, **params) -> Policy:
+    """Baseline ``name`` for ``env`` (a PaddyAvoid env, wrapped or not)."""
+    if name not in POLICIES:
+        raise InputError(f"unknown policy {name!r}; the baselines are: {', '.join(POLICIES)}")
+    base = getattr(env, "unwrapped", env)
+    if name != "always_go" and base.obs_mode == "image":
+        raise InputError(f"policy {name} reads obstacle features; it cannot run on "
+                         "obs='image' (use ground_truth or tracks)")
+    return POLICIES[name](env, **params)
