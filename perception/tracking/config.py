@@ -12,6 +12,18 @@ from dataclasses import dataclass
 
 from perception.tracking.ground_projection import CameraModel
 
+_BLAS_PINNED: list[object] = []
+
+
+def pin_blas(threads: int | None) -> None:
+    """Limit numpy's and scipy's BLAS pools to ``threads``, once per process
+    (``TrackerConfig.blas_threads``; ``None`` leaves them alone)."""
+    if threads is None or _BLAS_PINNED:
+        return
+    from threadpoolctl import threadpool_limits
+
+    _BLAS_PINNED.append(threadpool_limits(limits=threads, user_api="blas"))
+
 
 @dataclass
 class TrackerConfig:

@@ -56,7 +56,12 @@ class Detections:
 
     def to_xyah(self) -> np.ndarray:
         """``(N, 4)`` float32 centre x, centre y, aspect ratio w/h, height."""
-        ret = self.tlwh.copy()
+        return self.xyah_of(self.tlwh)
+
+    @staticmethod
+    def xyah_of(tlwh: np.ndarray) -> np.ndarray:
+        """``(N, 4)`` boxes x, y, w, h → centre x, centre y, aspect ratio w/h, height."""
+        ret = tlwh.copy()
         ret[:, :2] += ret[:, 2:] / 2
         ret[:, 2] /= ret[:, 3]
         return ret

@@ -21,7 +21,8 @@ try:  # numpy's batched inverse without its Python wrapper (a few µs per call)
 
     def _inv(a: np.ndarray) -> np.ndarray:
         out = _umath_linalg.inv(a, signature="d->d")
-        if not np.isfinite(out).all():
+        total = float(np.add.reduce(out, axis=None))  # not finite if any entry is not
+        if total - total != 0.0:  # (or if a finite sum overflows: then just slower)
             return np.linalg.inv(a)  # raises LinAlgError for a singular matrix
         return out
 except (ImportError, AttributeError):  # pragma: no cover - other numpy layouts
@@ -59,8 +60,9 @@ _W_STD = np.array(
     + [0.0, STD_WEIGHT_VELOCITY]
 )
 _Q_CONST = np.array([0.0, 0.0, _VAR_A_INIT, 0.0, 0.0, 0.0, _VAR_VA_INIT, 0.0])
-# r * mask + const gives [r, r, 0.01, r] exactly (r * 0 = 0, r * 1 = r, x + 0 = x).
-_R_MASK = np.array([1.0, 1.0, 0.0, 1.0])
+# std of R per unit height, and its constant: square(std) + const is
+# [r, r, 0.01, r] with r = square(wp h) exactly (0 * h = 0, x + 0 = x).
+_R_STD = np.array([STD_WEIGHT_POSITION, STD_WEIGHT_POSITION, 0.0, STD_WEIGHT_POSITION])
 _R_CONST = np.array([0.0, 0.0, _VAR_A_MEAS, 0.0])
 
 
@@ -124,7 +126,9 @@ class KalmanFilter:
         new_mean = np.matmul(mean, _F_T)
         new_cov = np.matmul(_F, np.matmul(cov, _F_T))
         # Q's diagonal: squares of [wp h, wp h, 1e-2, wp h, wv h, wv h, 1e-5, wv h].
-        new_cov.reshape(len(mean), 64)[:, ::9] += np.square(std) + _Q_CONST
+        np.square(std, out=std)
+        std += _Q_CONST
+        new_cov.reshape(len(mean), 64)[:, ::9] += std
         return new_mean, new_cov
 
     def project(self, mean: np.ndarray, cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -133,9 +137,10 @@ class KalmanFilter:
         Returns:
             ``(T, 4)`` projected means and ``(T, 4, 4)`` innovation covariances ``H P Hᵀ + R``.
         """
-        r = np.square(STD_WEIGHT_POSITION * mean[:, 3])
+        # R's diagonal: squares of [wp h, wp h, 0, wp h] plus [0, 0, 1e-1², 0].
+        std = mean[:, 3:4] * _R_STD
         s = cov[:, :4, :4].copy()
-        s.reshape(len(mean), 16)[:, ::5] += r[:, None] * _R_MASK + _R_CONST
+        s.reshape(len(mean), 16)[:, ::5] += np.square(std) + _R_CONST
         return mean[:, :4], s
 
     def update(
@@ -194,4 +199,4 @@ class KalmanFilter:
         if s_inv is None:
             s_inv = self.innovation_inverse(mean, cov)
         d = measurements[None, :, :] - mean[:, None, :4]  # (T, N, 4)
-        return (np.matmul(d, s_inv) * d).sum(axis=2)
+        return np.add.reduce(np.matmul(d, s_inv) * d, axis=2)

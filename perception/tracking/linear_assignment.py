@@ -42,16 +42,35 @@ def min_cost_matching(
     """
     if len(track_indices) == 0 or len(detection_indices) == 0:
         return [], list(track_indices), list(detection_indices)
-    cost[cost > max_distance] = max_distance + 1e-5
+    over = cost > max_distance
+    cost[over] = max_distance + 1e-5
     rows, cols = linear_sum_assignment(cost)
-    values = cost[rows, cols].tolist()
-    rows_l, cols_l = rows.tolist(), cols.tolist()
-    assigned_rows, assigned_cols = set(rows_l), set(cols_l)
-    unmatched_dets = [d for c, d in enumerate(detection_indices) if c not in assigned_cols]
-    unmatched_tracks = [t for r, t in enumerate(track_indices) if r not in assigned_rows]
+    n_rows, n_cols = cost.shape
+    cols_l = cols.tolist()
+    # Every row is assigned when rows <= columns (and scipy lists them in order); every
+    # column when columns <= rows: then the unassigned lists are empty.
+    if len(cols_l) == n_rows:
+        rows_l: Sequence[int] = range(n_rows)
+        unmatched_tracks = []
+    else:
+        rows_l = rows.tolist()
+        assigned_rows = set(rows_l)
+        unmatched_tracks = [t for r, t in enumerate(track_indices) if r not in assigned_rows]
+    if len(cols_l) == n_cols:
+        unmatched_dets = []
+    else:
+        assigned_cols = set(cols_l)
+        unmatched_dets = [d for c, d in enumerate(detection_indices) if c not in assigned_cols]
+    # A pair is rejected when its (clamped) cost exceeds max_distance: exactly the
+    # clamped pairs, unless max_distance + 1e-5 rounds back to max_distance.
+    clamp = max_distance + 1e-5
+    if clamp > max_distance:
+        rejected = over[rows, cols].tolist()
+    else:
+        rejected = (cost[rows, cols] > max_distance).tolist()
     matches: list[Match] = []
-    for r, c, v in zip(rows_l, cols_l, values, strict=True):
-        if v > max_distance:
+    for r, c, bad in zip(rows_l, cols_l, rejected, strict=True):
+        if bad:
             unmatched_tracks.append(track_indices[r])
             unmatched_dets.append(detection_indices[c])
         else:
@@ -84,8 +103,21 @@ def matching_cascade(
     """
     unmatched_dets = list(detection_indices)
     matches: list[Match] = []
-    levels = sorted({t for t in time_since_update if 1 <= t <= cascade_depth})
-    for level in levels:
+    levels = set(time_since_update)
+    if (
+        len(levels) == 1
+        and 1 <= time_since_update[0] <= cascade_depth
+        and len(unmatched_dets) == cost.shape[1]
+    ):  # one level (typically: every track seen last frame), the whole matrix
+        if unmatched_dets:
+            matches, _, unmatched_dets = min_cost_matching(
+                cost, max_distance, track_indices, unmatched_dets
+            )
+        if len(matches) == len(track_indices):
+            return matches, [], unmatched_dets
+        unmatched_tracks = list(set(track_indices) - {k for k, _ in matches})
+        return matches, unmatched_tracks, unmatched_dets
+    for level in sorted(t for t in levels if 1 <= t <= cascade_depth):
         if not unmatched_dets:
             break
         rows = [r for r, t in enumerate(time_since_update) if t == level]

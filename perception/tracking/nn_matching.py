@@ -73,34 +73,49 @@ class GalleryMetric:
         self._count.append(0)
         return slot
 
+    def _place(self, track_ids: list[int], dim: int) -> tuple[list[int], list[int]]:
+        """Slot and row of each new descriptor (in order; new galleries as needed)."""
+        slot_of, count, budget = self._slot, self._count, self.budget
+        slots, heads = [], []
+        for track_id in track_ids:
+            slot = slot_of.get(track_id)
+            if slot is None:
+                slot = self._new_slot()
+                count[slot] = 0
+                slot_of[track_id] = slot
+            k = count[slot]
+            count[slot] = k + 1
+            if budget is None:
+                self._ensure(dim, k + 1)
+                heads.append(k)
+            else:
+                heads.append(k % budget)
+            slots.append(slot)
+        return slots, heads
+
     def partial_fit(
-        self, features: list[np.ndarray], track_ids: list[int], active: list[int]
+        self, features: list[np.ndarray] | np.ndarray, track_ids: list[int], active: list[int]
     ) -> None:
         """Add normalised descriptors ``features[i]`` (D,) to ``track_ids[i]``'s gallery, in
-        order, then drop every gallery whose track id is not in ``active``."""
-        if features:
+        order, then drop every gallery whose track id is not in ``active``. ``features`` is
+        a list of ``(D,)`` arrays or one ``(K, D)`` array."""
+        if len(features):
             dim = len(features[0])
-            slots, heads = [], []
-            for track_id in track_ids:
-                slot = self._slot.get(track_id)
-                if slot is None:
-                    if self._buf is None:
-                        self._ensure(dim, 1)
-                    slot = self._new_slot()
-                    self._count[slot] = 0
-                    self._slot[track_id] = slot
-                k = self._count[slot]
-                self._count[slot] = k + 1
-                if self.budget is None:
-                    self._ensure(dim, k + 1)
-                    heads.append(k)
-                else:
-                    heads.append(k % self.budget)
-                slots.append(slot)
+            if self._buf is None:
+                self._ensure(dim, 1)
+            slots = [self._slot.get(t, -1) for t in track_ids]
+            if self.budget is not None and -1 not in slots and len(set(slots)) == len(slots):
+                # The usual frame: one descriptor each for tracks that have a gallery.
+                count, budget = self._count, self.budget
+                heads = [count[s] % budget for s in slots]
+                for s in slots:
+                    count[s] += 1
+            else:
+                slots, heads = self._place(track_ids, dim)
             self._ensure(dim, 0)
-            self._buf[slots, heads] = np.asarray(features, dtype=np.float32)
-        if len(self._slot) != len(active) or any(t not in self._slot for t in active):
-            keep = set(active)
+            self._buf[np.array(slots), np.array(heads)] = np.asarray(features, np.float32)
+        keep = set(active)
+        if self._slot.keys() != keep:
             for track_id in [t for t in self._slot if t not in keep]:
                 slot = self._slot.pop(track_id)
                 self._buf[slot] = np.nan
@@ -112,7 +127,11 @@ class GalleryMetric:
                 self._count.pop()
 
     def distance(
-        self, features: np.ndarray, track_ids: list[int], mask: np.ndarray | None = None
+        self,
+        features: np.ndarray,
+        track_ids: list[int],
+        mask: np.ndarray | None = None,
+        fill: float = np.inf,
     ) -> np.ndarray:
         """Smallest cosine distance of each detection to each listed track.
 
@@ -120,7 +139,8 @@ class GalleryMetric:
             features: ``(N, D)`` float32 normalised detection descriptors.
             track_ids: ``T`` ids, each with a gallery.
             mask: optional ``(T, N)`` bool, the pairs wanted (e.g. those inside the motion
-                gate); the others are not computed and come back as ``inf``.
+                gate); the others are not computed and come back as ``fill``.
+            fill: the value of the pairs not wanted (default ``inf``).
 
         Returns:
             ``(T, N)`` float64 distances in [0, 2].
@@ -128,7 +148,8 @@ class GalleryMetric:
         n = len(features)
         if not track_ids or n == 0:
             return np.zeros((len(track_ids), n))
-        rows = [self._slot[t] for t in track_ids]
+        slot = self._slot
+        rows = [slot[t] for t in track_ids]
         buf = self._buf[: self._high]
         if mask is None:
             s, cap, dim = buf.shape
@@ -139,13 +160,20 @@ class GalleryMetric:
             return (1.0 - best.T[rows]).astype(np.float64)
         # Only the wanted pairs: per track its k first wanted detections, one batched
         # product (tracks, capacity, D) @ (tracks, D, k) over the galleries in place.
-        per_row = mask.sum(axis=1)
-        k = int(per_row.max())
-        out = np.full((len(track_ids), n), np.inf)
-        if k == 0:
-            return out
-        order = np.argsort(~mask, axis=1, kind="stable")[:, :k]  # (T, k) detection indices
-        if len(rows) == len(buf) and rows == list(range(len(buf))):
+        t = len(rows)
+        wanted = np.count_nonzero(mask)
+        if wanted == 0:
+            return np.full((t, n), fill)
+        if wanted == np.count_nonzero(np.logical_or.reduce(mask, axis=1)):
+            k, per_row = 1, None  # no row wants two (the usual case)
+        else:
+            per_row = np.add.reduce(mask, axis=1)
+            k = int(np.maximum.reduce(per_row))
+        if k == 1:  # the first wanted detection of each row (0 where none: padding)
+            order = mask.argmax(axis=1)[:, None]
+        else:  # (T, k) detection indices, wanted ones first, in order
+            order = (~mask).argsort(axis=1, kind="stable")[:, :k]
+        if len(buf) == t and rows == list(range(t)):
             picked = features[order]  # slots are the listed tracks, in order
             sims = np.matmul(buf, picked.transpose(0, 2, 1))  # (T, capacity, k)
             best = 1.0 - np.fmax.reduce(sims, axis=1)  # (T, k)
@@ -154,7 +182,13 @@ class GalleryMetric:
             picked[rows] = features[order]
             sims = np.matmul(buf, picked.transpose(0, 2, 1))  # (slots, capacity, k)
             best = 1.0 - np.fmax.reduce(sims, axis=1)[rows]
+        if k == 1:  # at most one wanted pair per row, at ``order``: broadcast it there
+            out = np.empty((t, n))
+            out.fill(fill)
+            np.copyto(out, best, where=mask)
+            return out
+        out = np.full((t, n), fill)
+        # Padding columns of ``order`` point at unwanted detections: they get ``fill``.
         valid = np.arange(k) < per_row[:, None]
-        # Padding columns of ``order`` point at unwanted detections: they get inf.
-        out[np.arange(len(track_ids))[:, None], order] = np.where(valid, best, np.inf)
+        out[np.arange(t)[:, None], order] = np.where(valid, best, np.float64(fill))
         return out

@@ -75,10 +75,32 @@ def preprocess(
     """
     tlwh = np.asarray(tlwh, dtype=np.float64).reshape(-1, 4)
     scores = np.asarray(scores, dtype=np.float64).reshape(len(tlwh))
+    return select_detections(tlwh, scores, min_confidence, nms_max_overlap, min_detection_height)
+
+
+def select_detections(
+    tlwh: np.ndarray,
+    scores: np.ndarray,
+    min_confidence: float,
+    nms_max_overlap: float,
+    min_detection_height: float,
+) -> np.ndarray:
+    """:func:`preprocess` for already validated float64 ``(N, 4)`` and ``(N,)`` arrays."""
     if len(tlwh) == 0:
         return np.zeros(0, dtype=np.int64)
-    if scores.min() >= min_confidence and not tlwh[:, 3].min() < min_detection_height:
-        return non_max_suppression(tlwh, nms_max_overlap, scores)  # nothing filtered
+    minimum = np.minimum.reduce
+    if minimum(scores) >= min_confidence:
+        wh_ok = minimum(tlwh[:, 2:], axis=None) >= 0  # every w, h >= 0 (False for NaN)
+        if (wh_ok and min_detection_height <= 0) or not (
+            minimum(tlwh[:, 3]) < min_detection_height
+        ):
+            # Nothing filtered. With nms_max_overlap >= 1 and w, h >= 0 every overlap
+            # (intersection over the other box's area, rounding monotonically) is at most
+            # 1: nothing is suppressed either, picks come by falling score. (float64 >= 0
+            # implies float32 >= 0, so the test on the float64 boxes is safe.)
+            if nms_max_overlap >= 1.0 and wh_ok:
+                return scores.argsort()[::-1]
+            return non_max_suppression(tlwh, nms_max_overlap, scores)
     keep = np.flatnonzero(~(tlwh[:, 3] < min_detection_height) & (scores >= min_confidence))
     if len(keep) == 0:
         return keep

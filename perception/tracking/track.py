@@ -48,8 +48,10 @@ class TrackRecord:
     def vote(self, class_id: int) -> None:
         """Count one detection of ``class_id`` and update :attr:`class_id`, the majority
         class (ties: the smallest index)."""
-        n = self.class_votes.get(class_id, 0) + 1
-        self.class_votes[class_id] = n
+        votes = self.class_votes
+        n = votes[class_id] = votes.get(class_id, 0) + 1
+        if class_id == self.class_id:  # (what the branches below would leave as is)
+            return
         if self.class_id < 0:
             self.class_id = class_id
         elif class_id != self.class_id:

@@ -6,7 +6,7 @@ Mahalanobis distance), most recently updated tracks first; IoU matching of tenta
 tracks and of confirmed ones missed only last frame; Kalman updates, misses, new tentative
 tracks for unmatched detections (IDs from 1, in detection order), deletion; and gallery
 updates. Results equal the reference's; only the arithmetic is stacked so that one numpy
-call serves all tracks.
+call serves all tracks (and a frame costs a few dozen such calls, not one per track).
 """
 
 from __future__ import annotations
@@ -14,33 +14,20 @@ from __future__ import annotations
 import numpy as np
 
 from perception.tracking import linear_assignment as la
-from perception.tracking.config import TrackerConfig
+from perception.tracking.config import TrackerConfig, pin_blas
 from perception.tracking.detection import Detections, xyxy_to_tlwh
-from perception.tracking.ground_projection import CameraModel, ground_positions
+from perception.tracking.ground_projection import CameraModel
 from perception.tracking.iou_matching import iou_cost
 from perception.tracking.kalman_filter import CHI2INV95, KalmanFilter
 from perception.tracking.nn_matching import GalleryMetric
-from perception.tracking.preprocessing import preprocess
+from perception.tracking.outputs import frame_outputs, state_to_tlwh
+from perception.tracking.preprocessing import select_detections
 from perception.tracking.track import TrackOutput, TrackRecord, TrackState
 
-_BLAS_PINNED: list[object] = []
+__all__ = ["Tracker", "state_to_tlwh"]
 
-
-def _pin_blas(threads: int | None) -> None:
-    """Limit numpy's and scipy's BLAS pools to ``threads``, once per process."""
-    if threads is None or _BLAS_PINNED:
-        return
-    from threadpoolctl import threadpool_limits
-
-    _BLAS_PINNED.append(threadpool_limits(limits=threads, user_api="blas"))
-
-
-def state_to_tlwh(mean: np.ndarray) -> np.ndarray:
-    """``(T, 8)`` Kalman states → ``(T, 4)`` top-left x, y, width, height (px)."""
-    ret = mean[:, :4].copy()
-    ret[:, 2] *= ret[:, 3]
-    ret[:, :2] -= ret[:, 2:] / 2
-    return ret
+_CONFIRMED, _TENTATIVE, _DELETED = TrackState.CONFIRMED, TrackState.TENTATIVE, TrackState.DELETED
+_GATE = CHI2INV95[4]
 
 
 class Tracker:
@@ -55,7 +42,7 @@ class Tracker:
 
     def __init__(self, config: TrackerConfig | None = None) -> None:
         self.config = config if config is not None else TrackerConfig()
-        _pin_blas(self.config.blas_threads)
+        pin_blas(self.config.blas_threads)
         self.kf = KalmanFilter()
         self.metric = GalleryMetric(self.config.max_cosine_distance, self.config.nn_budget)
         self.tracks: list[TrackRecord] = []
@@ -116,176 +103,154 @@ class Tracker:
                 f"{tlwh.shape}, {scores.shape}, {classes.shape}, {features.shape}"
             )
         cfg = self.config
-        keep = preprocess(
+        keep = select_detections(
             tlwh, scores, cfg.min_confidence, cfg.nms_max_overlap, cfg.min_detection_height
         )
-        dets = Detections(
-            tlwh[keep].astype(np.float32),
-            scores[keep],
-            classes[keep].astype(np.int64),
-            features[keep],
-        )
         self.predict()
-        self.step(dets)
+        classes = classes[keep]
+        if classes.dtype != np.int64:
+            classes = classes.astype(np.int64)
+        self._step(tlwh[keep].astype(np.float32), classes.tolist(), features[keep])
         return self.outputs(camera)
 
     def predict(self) -> None:
         """Propagate every track one frame (call once per frame, before :meth:`step`)."""
-        if not self.tracks:
+        tracks = self.tracks
+        if not tracks:
             return
         fresh = None
-        if self.tracks[-1].fresh:  # fresh tracks are the newest, at the end
-            fresh = np.array([t.fresh for t in self.tracks])
+        if tracks[-1].fresh:  # fresh tracks are the newest, at the end
+            fresh = np.array([t.fresh for t in tracks])
+            for t in tracks:
+                t.fresh = False
         self._mean, self._cov = self.kf.predict(self._mean, self._cov, fresh)
-        for t in self.tracks:
+        for t in tracks:
             t.age += 1
             t.time_since_update += 1
-            t.fresh = False
 
     def step(self, dets: Detections) -> None:
         """Associate, update, create and delete tracks for already pre-processed ``dets``."""
-        n = len(dets)
-        xyah = dets.to_xyah()
-        feats = dets.feature
-        if n:
-            sq = np.add.reduce(feats * feats, axis=1, keepdims=True)
-            if not (sq.min() > 0 and sq.max() < np.inf):
-                raise ValueError("features must be finite and non-zero")
-            feats = feats / np.sqrt(sq)  # = normalize_rows(feats), bit for bit
-        s_inv = self.kf.innovation_inverse(self._mean, self._cov) if n and self.tracks else None
-        matches, unmatched_tracks, unmatched_dets = self._match(dets, xyah, feats, s_inv)
-        tracks = self.tracks
-        if matches:
-            if len(matches) == len(tracks):  # every track matched: no gathers needed
-                det_of = [0] * len(tracks)
-                for t, d in matches:
-                    det_of[t] = d
-                self._mean, self._cov = self.kf.update(self._mean, self._cov, xyah[det_of], s_inv)
-            else:
-                ti = [t for t, _ in matches]
-                di = [d for _, d in matches]
-                self._mean[ti], self._cov[ti] = self.kf.update(
-                    self._mean[ti], self._cov[ti], xyah[di], s_inv[ti]
-                )
-            cls = dets.class_id.tolist()
-            n_init = self.config.n_init
-            for t, d in matches:
-                rec = tracks[t]
-                rec.pending.append(feats[d])
-                rec.vote(cls[d])
-                rec.hits += 1
-                rec.time_since_update = 0
-                if rec.state == TrackState.TENTATIVE and rec.hits >= n_init:
-                    rec.state = TrackState.CONFIRMED
-        deleted = False
-        for t in unmatched_tracks:
-            rec = tracks[t]
-            if rec.state == TrackState.TENTATIVE or rec.time_since_update > self.config.max_age:
-                rec.state = TrackState.DELETED
-                deleted = True
-        if unmatched_dets:
-            self._initiate(dets, xyah, feats, unmatched_dets)
-        if deleted:
-            alive = [t.state != TrackState.DELETED for t in self.tracks]
-            self.tracks = [t for t, a in zip(self.tracks, alive, strict=True) if a]
-            self._mean, self._cov = self._mean[alive], self._cov[alive]
-        self._fit_metric()
+        self._step(dets.tlwh, dets.class_id.tolist(), dets.feature)
 
     def outputs(self, camera: CameraModel | None = None) -> list[TrackOutput]:
         """This frame's output tracks (confirmed, missed at most this frame)."""
-        rows = [
-            i
-            for i, t in enumerate(self.tracks)
-            if t.state == TrackState.CONFIRMED and t.time_since_update <= 1
-        ]
-        if not rows:
-            return []
-        mean = self._mean[rows]
-        tlwh = state_to_tlwh(mean)
-        xyxy = np.concatenate([tlwh[:, :2], tlwh[:, :2] + tlwh[:, 2:]], axis=1)
         camera = camera if camera is not None else self.config.camera
-        ground = None
-        if camera is not None:
-            ground = [
-                None if g[0] != g[0] else (g[0], g[1])  # NaN: above the horizon
-                for g in ground_positions(camera, xyxy).tolist()
-            ]
-        centres = mean[:, :2].tolist()
-        boxes = xyxy.tolist()
-        whs = tlwh.tolist()
-        out = []
-        for k, i in enumerate(rows):
-            t = self.tracks[i]
-            out.append(
-                TrackOutput(
-                    t.track_id,
-                    tuple(boxes[k]),
-                    t.class_id,
-                    tuple(centres[k]),
-                    t.age,
-                    t.time_since_update,
-                    "confirmed",
-                    ground[k] if ground is not None else None,
-                    tuple(whs[k]),
-                )
-            )
-        return out
+        return frame_outputs(self.tracks, self._mean, camera)
 
     def state_of(self, index: int) -> tuple[np.ndarray, np.ndarray]:
         """Kalman mean ``(8,)`` and covariance ``(8, 8)`` of ``tracks[index]`` (copies)."""
         return self._mean[index].copy(), self._cov[index].copy()
 
     # ------------------------------------------------------------------ internals
+    def _step(self, tlwh: np.ndarray, cls: list[int], feats: np.ndarray) -> None:
+        """:meth:`step` on ``(N, 4)`` float32 boxes, class ids and raw descriptors."""
+        n = len(tlwh)
+        xyah = Detections.xyah_of(tlwh)
+        if n:
+            sq = np.add.reduce(feats * feats, axis=1, keepdims=True)
+            lo, hi = np.minimum.reduce(sq, axis=None), np.maximum.reduce(sq, axis=None)
+            if not (lo > 0 and hi < np.inf):
+                raise ValueError("features must be finite and non-zero")
+            feats = feats / np.sqrt(sq)  # = normalize_rows(feats), bit for bit
+        tracks = self.tracks
+        s_inv = self.kf.innovation_inverse(self._mean, self._cov) if n and tracks else None
+        matches, unmatched_tracks, unmatched_dets = self._match(tlwh, xyah, feats, s_inv)
+        direct: dict[int, int] = {}  # track id -> row of its new descriptor (see _fit_metric)
+        if matches:
+            self._kalman_update(matches, xyah, s_inv)
+            n_init = self.config.n_init
+            for t, d in matches:
+                rec = tracks[t]
+                rec.vote(cls[d])
+                rec.hits += 1
+                rec.time_since_update = 0
+                if rec.state == _CONFIRMED:
+                    direct[rec.track_id] = d
+                else:  # tentative (live tracks are never deleted)
+                    rec.pending.append(feats[d])
+                    if rec.hits >= n_init:
+                        rec.state = _CONFIRMED
+        deleted = False
+        max_age = self.config.max_age
+        for t in unmatched_tracks:
+            rec = tracks[t]
+            if rec.state == _TENTATIVE or rec.time_since_update > max_age:
+                rec.state = _DELETED
+                deleted = True
+        if unmatched_dets:
+            self._initiate(cls, xyah, feats, unmatched_dets)
+        if deleted:
+            alive = [t.state != _DELETED for t in self.tracks]
+            self.tracks = [t for t, a in zip(self.tracks, alive, strict=True) if a]
+            self._mean, self._cov = self._mean[alive], self._cov[alive]
+        self._fit_metric(feats, direct)
+
+    def _kalman_update(self, matches: list[la.Match], xyah: np.ndarray, s_inv: np.ndarray) -> None:
+        if len(matches) == len(self.tracks):  # every track matched: no gathers of state
+            z = xyah.take([d for _, d in sorted(matches)], axis=0)
+            self._mean, self._cov = self.kf.update(self._mean, self._cov, z, s_inv)
+            return
+        ti = np.array([t for t, _ in matches], dtype=np.intp)
+        di = np.array([d for _, d in matches], dtype=np.intp)
+        self._mean[ti], self._cov[ti] = self.kf.update(
+            self._mean[ti], self._cov[ti], xyah[di], s_inv[ti]
+        )
+
     def _match(
         self,
-        dets: Detections,
+        tlwh: np.ndarray,
         xyah: np.ndarray,
         feats: np.ndarray,
         s_inv: np.ndarray | None,
     ) -> tuple[list[la.Match], list[int], list[int]]:
         cfg = self.config
         tracks = self.tracks
-        n = len(dets)
-        confirmed = [i for i, t in enumerate(tracks) if t.state == TrackState.CONFIRMED]
-        unconfirmed = [i for i, t in enumerate(tracks) if t.state != TrackState.CONFIRMED]
+        n = len(tlwh)
+        confirmed = [i for i, t in enumerate(tracks) if t.state == _CONFIRMED]
+        if len(confirmed) == len(tracks):
+            unconfirmed, listed = [], tracks
+        else:
+            unconfirmed = [i for i, t in enumerate(tracks) if t.state != _CONFIRMED]
+            listed = [tracks[i] for i in confirmed]
+        since = [t.time_since_update for t in listed]
+        ids = [t.track_id for t in listed]
         threshold = cfg.max_cosine_distance
         if confirmed and n:
             if len(confirmed) == len(tracks):
                 mean, sinv = self._mean, s_inv
             else:
-                mean, sinv = self._mean[confirmed], s_inv[confirmed]
+                rows = np.array(confirmed, dtype=np.intp)
+                mean, sinv = self._mean[rows], s_inv[rows]
             gate = self.kf.gating_distance(mean, None, xyah, s_inv=sinv)
-            inside = ~(gate > CHI2INV95[4])  # as the reference: NaN stays inside
+            inside = ~(gate > _GATE)  # as the reference: NaN stays inside
             # Pairs outside the gate cost INFTY whatever their appearance: not computed.
-            cost = self.metric.distance(feats, [tracks[i].track_id for i in confirmed], inside)
             lam = cfg.lambda_motion
             if lam > 0.0:
+                cost = self.metric.distance(feats, ids, inside)
                 ok = inside & (cost <= cfg.max_cosine_distance)
                 cost = lam * gate + (1.0 - lam) * cost
-                threshold = lam * CHI2INV95[4] + (1.0 - lam) * cfg.max_cosine_distance
+                threshold = lam * _GATE + (1.0 - lam) * cfg.max_cosine_distance
+                cost[~ok] = la.INFTY_COST
             else:
-                ok = inside
-            cost[~ok] = la.INFTY_COST
+                cost = self.metric.distance(feats, ids, inside, fill=la.INFTY_COST)
         else:
             cost = np.zeros((len(confirmed), n))
         matches_a, unmatched_a, unmatched_dets = la.matching_cascade(
-            cost,
-            threshold,
-            cfg.max_age,
-            confirmed,
-            [tracks[i].time_since_update for i in confirmed],
-            range(n),
+            cost, threshold, cfg.max_age, confirmed, since, range(n)
         )
         candidates = unconfirmed + [k for k in unmatched_a if tracks[k].time_since_update == 1]
+        if not candidates:
+            return matches_a, unmatched_a, unmatched_dets
         unmatched_a = [k for k in unmatched_a if tracks[k].time_since_update != 1]
-        if candidates and unmatched_dets:
+        if unmatched_dets:
+            rows = np.array(candidates, dtype=np.intp)
             iou = iou_cost(
-                state_to_tlwh(self._mean[candidates]),
+                state_to_tlwh(self._mean[rows]),
                 [tracks[k].time_since_update for k in candidates],
-                dets.tlwh[unmatched_dets],
+                tlwh[np.array(unmatched_dets, dtype=np.intp)],
             )
         else:
-            iou = np.zeros((len(candidates), len(unmatched_dets)))
+            iou = np.zeros((len(candidates), 0))
         matches_b, unmatched_b, unmatched_dets = la.min_cost_matching(
             iou, cfg.max_iou_distance, candidates, unmatched_dets
         )
@@ -293,26 +258,38 @@ class Tracker:
         return matches_a + matches_b, unmatched_tracks, unmatched_dets
 
     def _initiate(
-        self, dets: Detections, xyah: np.ndarray, feats: np.ndarray, index: list[int]
+        self, cls: list[int], xyah: np.ndarray, feats: np.ndarray, index: list[int]
     ) -> None:
-        mean, cov = self.kf.initiate(xyah[index])
+        mean, cov = self.kf.initiate(xyah[np.array(index, dtype=np.intp)])
         self._mean = np.concatenate([self._mean, mean])
         self._cov = np.concatenate([self._cov, cov])
-        cls = dets.class_id.tolist()
         for d in index:
             rec = TrackRecord(self._next_id, pending=[feats[d]])
             rec.vote(cls[d])
             self.tracks.append(rec)
             self._next_id += 1
 
-    def _fit_metric(self) -> None:
-        active, feats, ids = [], [], []
-        for t in self.tracks:
-            if t.state != TrackState.CONFIRMED:
-                continue
-            active.append(t.track_id)
-            if t.pending:
-                feats += t.pending
+    def _fit_metric(self, feats: np.ndarray, direct: dict[int, int]) -> None:
+        """Move this frame's descriptors of confirmed tracks into their galleries.
+
+        ``direct`` maps the id of a track confirmed before this frame and matched in it to
+        the row of its new descriptor in ``feats`` (such a track has nothing pending);
+        other confirmed tracks bring their ``pending`` list. Order: the tracks' order.
+        """
+        confirmed = [t for t in self.tracks if t.state == _CONFIRMED]
+        active = [t.track_id for t in confirmed]
+        rows = [direct.get(tid) for tid in active]
+        if None not in rows:  # all confirmed before and matched: one gather, track order
+            self.metric.partial_fit(feats.take(rows, axis=0) if rows else [], active, active)
+            return
+        ids: list[int] = []
+        new: list[np.ndarray] = []
+        for t, d in zip(confirmed, rows, strict=True):
+            if d is not None:
+                new.append(feats[d])
+                ids.append(t.track_id)
+            elif t.pending:
+                new += t.pending
                 ids += [t.track_id] * len(t.pending)
                 t.pending = []
-        self.metric.partial_fit(feats, ids, active)
+        self.metric.partial_fit(new, ids, active)
