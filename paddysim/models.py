@@ -11,6 +11,7 @@ dataset generator and the trainer pick up where a killed run stopped.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import shlex
 import shutil
@@ -22,7 +23,8 @@ from pathlib import Path
 BIN = Path(sys.executable).parent
 TRAIN_IMAGES, HELDOUT_IMAGES = 2400, 400
 TRAIN_SEED, HELDOUT_SEED = 1, 1001
-EPOCHS, BATCH, IMG = 16, 8, 416
+EPOCHS, BATCH, IMG = 8, 8, 416  # both detectors: the Table 3 comparison at equal training
+MORE_EPOCHS = 14  # the shipped improved model trains on from epoch 8 to here
 
 
 def steps(data: Path) -> dict[str, list[str]]:
@@ -40,14 +42,24 @@ def steps(data: Path) -> dict[str, list[str]]:
                        "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite"),
                        "--epochs", str(EPOCHS), "--batch-size", str(BATCH), "--img-size",
                        str(IMG), "--quiet"],
+        "snapshot-e8": [sys.executable, "-c", "import shutil, sys; shutil.copytree(sys.argv[1], "
+                        "sys.argv[2], dirs_exist_ok=True)", str(data / "yolov3-paddy-lite"),
+                        str(data / "yolov3-paddy-lite-e8")],
         "lite": [pc, "train", "--data", str(data / "train"), "--config", "yolov3-lite",
                  "--out", str(data / "yolov3-lite"), "--epochs", str(EPOCHS), "--batch-size",
                  str(BATCH), "--img-size", str(IMG), "--quiet"],
+        "paddy-lite-more": [pc, "train", "--data", str(data / "train"), "--config",
+                            "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite"),
+                            "--epochs", str(MORE_EPOCHS), "--batch-size", str(BATCH),
+                            "--img-size", str(IMG), "--quiet"],
         "encoder": [pc, "train-encoder", "--crops", str(data / "train" / "crops"), "--out",
-                    str(data / "encoder"), "--quiet"],
+                    str(data / "encoder"), "--epochs", "15", "--threads", "1", "--quiet"],
         "table3": [pc, "evaluate", "--weights", str(data / "yolov3-lite" / "best.pt"),
-                   "--weights", str(data / "yolov3-paddy-lite" / "best.pt"), "--data",
+                   "--weights", str(data / "yolov3-paddy-lite-e8" / "best.pt"), "--data",
                    str(data / "heldout"), "--json", str(data / "table3.json")],
+        "heldout-eval": [pc, "evaluate", "--weights", str(data / "yolov3-paddy-lite" / "best.pt"),
+                         "--data", str(data / "heldout"), "--json",
+                         str(data / "heldout-eval.json")],
     }
 
 
@@ -60,9 +72,11 @@ def run_step(name: str, cmd: list[str], log: dict, data: Path) -> None:
     if proc.returncode != 0:
         raise SystemExit(f"[models] step {name} failed (exit {proc.returncode}); see "
                          f"{data / (name + '.log')}")
+    log_path = data / "models-log.json"  # re-read: another step may run beside this one
+    log.update(json.loads(log_path.read_text()) if log_path.exists() else {})
     log[name] = {"command": shlex.join(cmd), "wall_s": round(wall, 1),
                  "stdout_tail": proc.stdout.strip().splitlines()[-12:]}
-    (data / "models-log.json").write_text(json.dumps(log, indent=2))
+    log_path.write_text(json.dumps(log, indent=2))
 
 
 def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
@@ -76,15 +90,24 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
     anchors = weights["anchors"].round().int().tolist()
     table = json.loads((data / "table3.json").read_text()) if (data / "table3.json").exists() \
         else {"results": []}
-    ev = next((r for r in table["results"] if r["config"] == name), None)
+    own_eval = data / "heldout-eval.json"
+    if name == "yolov3-paddy-lite" and own_eval.exists():
+        ev, eval_key = json.loads(own_eval.read_text())["results"][0], "heldout-eval"
+    else:
+        ev = next((r for r in table["results"] if r["config"] == name), None)
+        eval_key = "table3"
     key = "paddy-lite" if name == "yolov3-paddy-lite" else "lite"
+    # the epochs' own times (a resumed training's log only covers its last part)
+    with open(train_dir / "history.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    train_min = sum(float(r["seconds"]) for r in rows) / 60
     lines = [
         f"# Model card: `{name}.pt`", "",
         f"- **Network**: `{name}` ({'improved, 2 scales (13, 26)' if 'paddy' in name else 'standard, 3 scales (13, 26, 52)'}), input {summary['img_size']} px, classes person, water_buffalo.",
         f"- **Data**: `{log['data']['command']}` (seed {TRAIN_SEED}); the trainer's seeded 65 % / 35 % split.",
         f"- **Recipe**: `{log[key]['command']}` — flips, Adam 1e-3, LR halved after 2 epochs without validation improvement, early stop after 3, best epoch kept; batch {BATCH} (the paper used 2; on 2 CPU cores 8 is as fast per image and steadier).",
         f"- **Anchors** (k-means, 1 − IoU, px at {summary['img_size']}): {anchors}",
-        f"- **Epochs run**: {summary['epochs_run']} (best epoch {summary['best_epoch']}, stopped early: {summary['stopped_early']}); wall time {log[key]['wall_s'] / 60:.1f} min on 2 CPU cores.",
+        f"- **Epochs run**: {summary['epochs_run']} (best epoch {summary['best_epoch']}, stopped early: {summary['stopped_early']}); training time {train_min:.1f} min on 2 CPU cores (shared with other work at times).",
         f"- **Best validation loss**: {summary['best_val_loss']:.3f}; per scale: "
         + ", ".join(f"{k} {v:.3f}" for k, v in summary["best_val_per_scale"].items()),
         f"- **Loss curve**: `{name}-loss.png`", "",
@@ -93,7 +116,7 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
         pc = ev["per_class"]
         lines += [
             f"## Held-out figures ({ev['images']} images, `{log['heldout']['command']}`)", "",
-            f"Measured with `{log['table3']['command']}`:", "",
+            f"Measured with `{log[eval_key]['command']}`:", "",
             "| | strict mIoU | matched mIoU | AP50 | precision | recall |",
             "|---|---|---|---|---|---|",
             f"| all | {ev['mIoU']:.3f} | {ev['mIoU_matched']:.3f} | {ev['AP50']:.3f} | {ev['precision']:.3f} | {ev['recall']:.3f} |",
@@ -101,9 +124,25 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
         for cls in ("person", "water_buffalo"):
             c = pc[cls]
             lines.append(f"| {cls} | {c['mIoU']:.3f} | {c['mIoU_matched']:.3f} | {c['AP50']:.3f} | {c['precision']:.3f} | {c['recall']:.3f} |")
-        lines += ["", f"Median {ev['ms_per_image']} ms per 640x480 image ({ev['fps']} FPS, 2 threads, including letterbox and NMS).", ""]
+        lines += ["", f"Median {ev['ms_per_image']} ms per 640x480 image ({ev['fps']} FPS, 2 threads, including letterbox and NMS; the machine was shared).", ""]
+    if len(table["results"]) == 2:
+        lines += table3_lines(table, log)
     lines += ["Remake: `make models` (runs `python -m paddysim.models`).", ""]
     (out / f"{name}.md").write_text("\n".join(lines))
+
+
+def table3_lines(table: dict, log: dict) -> list[str]:
+    """The paper's Table 3 in simulation: both lite detectors after the same 8 epochs."""
+    lines = ["## Table 3 in simulation (standard vs improved, equal width and training)", "",
+             f"`{log['table3']['command']}`", "",
+             "| | strict mIoU | matched mIoU | AP50 | FPS |", "|---|---|---|---|---|"]
+    for r in table["results"]:
+        lines.append(f"| {r['config']} | {r['mIoU']:.3f} | {r['mIoU_matched']:.3f} | "
+                     f"{r['AP50']:.3f} | {r['fps']} |")
+    lines += ["", f"Speed ratio improved / standard: {table['speed_ratio_second_over_first']}; "
+              f"mIoU improved − standard: {table['mIoU_difference_second_minus_first']:+.4f}.",
+              ""]
+    return lines
 
 
 def _card_encoder(data: Path, out: Path, log: dict) -> None:

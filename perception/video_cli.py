@@ -16,6 +16,7 @@ import cv2
 
 from perception import annotate, assets
 from perception.errors import InputError
+from perception.fileio import write_text_atomic
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -127,9 +128,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _write(path: Path, lines: list[str]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text("\n".join(lines) + ("\n" if lines else ""), encoding="utf-8")
-    tmp.replace(path)
+    write_text_atomic(path, "\n".join(lines) + ("\n" if lines else ""))
 
 
 __all__ = ["main", "register"]

@@ -10,8 +10,6 @@ a run killed mid-episode re-renders that episode, byte for byte the same.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -24,7 +22,7 @@ from paddysim import groundtruth
 from paddysim.camera import ImageEffects
 from paddysim.dataset import imaging, labels
 from paddysim.dataset.randomize import EpisodePlan, plan_episode
-from paddysim.fileio import write_text_atomic
+from paddysim.fileio import write_bytes_atomic, write_text_atomic
 from paddysim.rng import stream
 from paddysim.world.bullet import p
 from paddysim.world.meshes import ObjCache
@@ -53,17 +51,6 @@ def record_path(out: Path, index: int) -> Path:
     return out / "meta" / f"episode-{index:06d}.json"
 
 
-def write_bytes_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary sibling and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 @contextmanager

@@ -21,7 +21,7 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from paddysim.fileio import write_text_atomic
+from paddysim.fileio import atomic_path, write_text_atomic
 
 HEAD = ("run_key", "scenario", "seed")
 DETECTION = ("mIoU", "mIoU_matched", "precision", "recall", "AP50")
@@ -180,10 +180,6 @@ def write_parquet(path: Path, columns: list[str], rows: list[dict]) -> Path | No
     except ImportError:
         return None
     table = pa.table(typed_columns(columns, rows))
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
+    with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return path

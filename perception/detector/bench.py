@@ -13,10 +13,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -26,6 +24,7 @@ from perception.detector.decode import decode
 from perception.detector.detector import Detector
 from perception.detector.flops import gflops
 from perception.detector.model import YOLOv3, build_model
+from perception.fileio import write_text_atomic
 
 PAIRS = {"full": ("yolov3-paddy", "yolov3"), "lite": ("yolov3-paddy-lite", "yolov3-lite")}
 DEFAULT_REPEATS = {"full": 7, "lite": 40}
@@ -109,9 +108,5 @@ def main(args: argparse.Namespace) -> int:
     print(text)
     out = getattr(args, "json_out", None)
     if out:
-        path = Path(out)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(text + "\n")
-        os.replace(tmp, path)
+        write_text_atomic(out, text + "\n")
     return 0

@@ -8,13 +8,13 @@ given the improved and the standard model side by side.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
 
 from perception.detector.datasets import load_sample, read_dataset
 from perception.errors import InputError
+from perception.fileio import write_json_atomic
 from perception.metrics.detection import match_detections, summarise
 
 
@@ -99,9 +99,5 @@ def main(args: argparse.Namespace) -> int:
         out["mIoU_difference_second_minus_first"] = round(results[1]["mIoU"] -
                                                           results[0]["mIoU"], 4)
     if args.json_out:
-        from pathlib import Path
-
-        tmp = Path(args.json_out).with_suffix(".tmp")
-        tmp.write_text(json.dumps(out, indent=2))
-        tmp.replace(args.json_out)
+        write_json_atomic(args.json_out, out)
     return 0

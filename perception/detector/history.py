@@ -8,9 +8,9 @@ files are written to a temporary name and renamed, so a kill never leaves half a
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from pathlib import Path
+
+from perception.fileio import atomic_path
 
 
 def columns(num_scales: int) -> list[str]:
@@ -24,14 +24,8 @@ def columns(num_scales: int) -> list[str]:
 
 
 def _replace_into(path: Path, write) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with atomic_path(path) as tmp:
+        write(str(tmp))
 
 
 def write_csv(path: Path, rows: list[dict], num_scales: int) -> None:

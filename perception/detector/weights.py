@@ -16,7 +16,6 @@ names the file and the field.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import torch
@@ -24,6 +23,7 @@ import torch
 from perception.detector.configs import DetectorConfig
 from perception.detector.model import YOLOv3
 from perception.errors import InputError
+from perception.fileio import atomic_path
 
 FORMAT = "perception.detector.weights"
 CHECKPOINT_FORMAT = "perception.detector.checkpoint"
@@ -32,16 +32,8 @@ VERSION = 1
 
 def atomic_torch_save(obj: object, path: str | os.PathLike) -> None:
     """``torch.save`` to a temporary file beside ``path``, then rename (never half-written)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         torch.save(obj, tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def weights_dict(model: YOLOv3, class_names: list[str] | tuple[str, ...], meta: dict | None = None) -> dict:

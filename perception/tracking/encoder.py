@@ -16,6 +16,7 @@ import torch
 from torch import nn
 
 from perception.errors import InputError
+from perception.fileio import atomic_path
 from perception.tracking.crops import box_slices
 
 WEIGHTS_FORMAT = "paddysim-appearance-encoder"
@@ -120,17 +121,14 @@ class AppearanceEncoder:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write weights and configuration (temporary file, then rename)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
         payload = {
             "format": WEIGHTS_FORMAT,
             "version": WEIGHTS_VERSION,
             "config": self.config,
             "state_dict": self.net.state_dict(),
         }
-        torch.save(payload, tmp)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            torch.save(payload, tmp)
 
     @classmethod
     def from_weights(cls, path: str | os.PathLike, threads: int | None = None) -> AppearanceEncoder:

@@ -10,13 +10,13 @@ outputs are written to a temporary file and renamed, so a failed run loses nothi
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
 
 from perception.errors import InputError
+from perception.fileio import write_text_atomic
 
 FIELDS = ("frame", "id", "x", "y", "w", "h", "conf", "x3d", "y3d", "z3d")
 
@@ -116,18 +116,7 @@ def _check_frames(path: Path, frames: np.ndarray, lines: np.ndarray) -> None:
         )
 
 
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+atomic_write_text = write_text_atomic  # the name this package's modules use
 
 
 def format_hypotheses(rows: Iterable[tuple[int, int, float, float, float, float]]) -> str:
