@@ -24,7 +24,7 @@ BIN = Path(sys.executable).parent
 TRAIN_IMAGES, HELDOUT_IMAGES = 2400, 400
 TRAIN_SEED, HELDOUT_SEED = 1, 1001
 EPOCHS, BATCH, IMG = 8, 8, 416  # both detectors: the Table 3 comparison at equal training
-MORE_EPOCHS = 12  # the shipped improved model trains on from epoch 8 to here
+MORE_EPOCHS = 9  # the shipped improved model trains on from epoch 8 to here (best: 8)
 
 
 def steps(data: Path) -> dict[str, list[str]]:
@@ -77,6 +77,12 @@ def run_step(name: str, cmd: list[str], log: dict, data: Path) -> None:
     log[name] = {"command": shlex.join(cmd), "wall_s": round(wall, 1),
                  "stdout_tail": proc.stdout.strip().splitlines()[-12:]}
     log_path.write_text(json.dumps(log, indent=2))
+
+
+def _relative(log: dict) -> dict:
+    """Commands as a reader types them, from the project root (no machine paths)."""
+    root = str(Path.cwd()) + "/"
+    return {k: {**v, "command": v["command"].replace(root, "")} for k, v in log.items()}
 
 
 def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
@@ -154,7 +160,10 @@ def _card_encoder(data: Path, out: Path, log: dict) -> None:
         "in one episode, many views).",
         f"- **Training**: `{log['encoder']['command']}`; wall time "
         f"{log['encoder']['wall_s'] / 60:.1f} min on 2 CPU cores.",
-        f"- **Metrics** (`metrics.json`): ```{json.dumps(metrics)}```", "",
+        f"- **Re-identification rank-1 on {metrics.get('held_out_identities')} held-out "
+        f"identities**: {metrics.get('rank1_held_out')}",
+        f"- **Loss per epoch**: {[round(x, 3) for x in metrics.get('loss_per_epoch', [])]}",
+        "",
         "Remake: `make models`.", "",
     ]
     (out / "encoder.md").write_text("\n".join(lines))
@@ -177,6 +186,7 @@ def main(argv: list[str] | None = None) -> int:
         for name, cmd in steps(data).items():
             if args.step is None or name in args.step:
                 run_step(name, cmd, log, data)
+    log = _relative(log)
     for name in ("yolov3-paddy-lite", "yolov3-lite"):
         if (data / name / "summary.json").exists():
             _card_detector(name, data, out, log)

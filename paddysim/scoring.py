@@ -108,7 +108,8 @@ def write_plots(rec: RunRecorder, out_dir: Path, min_visibility: float, min_heig
     ax.set_xlabel("frame")
     ax.set_ylabel("id")
     ax.set_title("Track timeline")
-    ax.legend(loc="upper right", fontsize=8)
+    if len(gt) or len(tracks):
+        ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(out_dir / "track_timeline.png", dpi=100)

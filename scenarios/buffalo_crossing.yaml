@@ -13,3 +13,10 @@ actors:
         speed: 0.6
       - posture: graze
         for: 6.0
+# regression gates for the shipped weights (measured values minus a margin; the
+# issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
+expect:
+  detection.mIoU: {min: 0.70}
+  detection.AP50: {min: 0.90}
+  tracking.IDF1: {min: 0.93}
+  tracking.IDSW: {max: 0}

@@ -14,3 +14,9 @@ actors:
       - walk_to: [11.0, 5.0]
         speed: 0.9
       - pause: 2.0
+# regression gates for the shipped weights (measured values minus a margin; the
+# issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
+expect:
+  detection.mIoU: {min: 0.45}
+  tracking.IDF1: {min: 0.35}
+  tracking.IDSW: {max: 2}

@@ -17,3 +17,9 @@ actors:
     heading: 90
     script:
       - follow: {actor: 1, distance: 2.6, speed: 0.9}
+# regression gates for the shipped weights (measured values minus a margin; the
+# issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
+expect:
+  detection.mIoU: {min: 0.55}
+  tracking.IDF1: {min: 0.75}
+  tracking.IDSW: {max: 5}

@@ -12,3 +12,9 @@ actors:
     script:
       - walk_to: [-4.0, 0.0]
         speed: 0.8
+# regression gates for the shipped weights (measured values minus a margin; the
+# issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
+expect:
+  detection.mIoU: {min: 0.48}
+  tracking.IDF1: {min: 0.38}
+  tracking.IDSW: {max: 4}

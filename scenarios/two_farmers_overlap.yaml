@@ -20,3 +20,9 @@ actors:
     script:
       - walk_to: [15.0, 6.0]
         speed: 0.9
+# regression gates for the shipped weights (measured values minus a margin; the
+# issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
+expect:
+  detection.mIoU: {min: 0.40}
+  tracking.IDF1: {min: 0.38}
+  tracking.IDSW: {max: 9}

@@ -57,9 +57,28 @@ def score(arrays: dict[str, np.ndarray], class_names: tuple[str, ...]) -> dict:
     return {**overall, "per_class": per_class}
 
 
+def time_per_image(detector, data_dir: str, images: int = 60, conf_threshold: float = 0.3
+                   ) -> float:
+    """Median ms per image at the operating threshold (the scores above use a low one so
+    that AP sees the whole curve; an untrained model's flood of weak boxes would otherwise
+    time NMS, not the network)."""
+    spec = read_dataset(data_dir)
+    saved, detector.conf_threshold = detector.conf_threshold, conf_threshold
+    try:
+        times = []
+        for sample in list(spec.samples)[:images]:
+            image, _ = load_sample(sample, spec.names)
+            t0 = time.perf_counter()
+            detector.detect(image)
+            times.append(time.perf_counter() - t0)
+    finally:
+        detector.conf_threshold = saved
+    return 1000 * float(np.median(times[3:] if len(times) > 6 else times))
+
+
 def evaluate(detector, data_dir: str, max_images: int | None = None) -> dict:
     arrays, times = collect(detector, data_dir, max_images)
-    ms = 1000 * float(np.median(times))
+    ms = time_per_image(detector, data_dir)
     return {"config": detector.config_name, "images": len(times),
             "ms_per_image": round(ms, 2), "fps": round(1000 / ms, 2),
             **score(arrays, tuple(detector.class_names))}
