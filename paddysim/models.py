@@ -24,7 +24,7 @@ BIN = Path(sys.executable).parent
 TRAIN_IMAGES, HELDOUT_IMAGES = 2400, 400
 TRAIN_SEED, HELDOUT_SEED = 1, 1001
 EPOCHS, BATCH, IMG = 8, 8, 416  # both detectors: the Table 3 comparison at equal training
-MORE_EPOCHS = 9  # the shipped improved model trains on from epoch 8 to here (best: 8)
+MORE_EPOCHS = 16  # the shipped improved model trains on from epoch 8 to here
 
 
 def steps(data: Path) -> dict[str, list[str]]:

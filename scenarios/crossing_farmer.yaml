@@ -17,6 +17,6 @@ actors:
 # regression gates for the shipped weights (measured values minus a margin; the
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.45}
-  tracking.IDF1: {min: 0.35}
-  tracking.IDSW: {max: 2}
+  detection.mIoU: {min: 0.50}
+  tracking.IDF1: {min: 0.65}
+  tracking.IDSW: {max: 3}

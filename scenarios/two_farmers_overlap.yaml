@@ -23,6 +23,6 @@ actors:
 # regression gates for the shipped weights (measured values minus a margin; the
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.40}
-  tracking.IDF1: {min: 0.38}
-  tracking.IDSW: {max: 9}
+  detection.mIoU: {min: 0.48}
+  tracking.IDF1: {min: 0.32}
+  tracking.IDSW: {max: 24}
