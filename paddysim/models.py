@@ -112,6 +112,9 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
         f"- **Network**: `{name}` ({'improved, 2 scales (13, 26)' if 'paddy' in name else 'standard, 3 scales (13, 26, 52)'}), input {summary['img_size']} px, classes person, water_buffalo.",
         f"- **Data**: `{log['data']['command']}` (seed {TRAIN_SEED}); the trainer's seeded 65 % / 35 % split.",
         f"- **Recipe**: `{log[key]['command']}` — flips, Adam 1e-3, LR halved after 2 epochs without validation improvement, early stop after 3, best epoch kept; batch {BATCH} (the paper used 2; on 2 CPU cores 8 is as fast per image and steadier).",
+        *([f"- **Trained on** from the epoch-{EPOCHS} snapshot (kept for Table 3): "
+           f"`{log['paddy-lite-more']['command']}`"] if name == "yolov3-paddy-lite"
+          and "paddy-lite-more" in log else []),
         f"- **Anchors** (k-means, 1 − IoU, px at {summary['img_size']}): {anchors}",
         f"- **Epochs run**: {summary['epochs_run']} (best epoch {summary['best_epoch']}, stopped early: {summary['stopped_early']}); training time {train_min:.1f} min on 2 CPU cores (shared with other work at times).",
         f"- **Best validation loss**: {summary['best_val_loss']:.3f}; per scale: "
