@@ -150,10 +150,3 @@ class KinematicBody:
         waterline[:, 2] = 0.0
         return (np.concatenate([pts[above], waterline]),
                 np.concatenate([part[above], part[a[cross]]]))
-
-    def set_visible(self, visible: bool) -> None:
-        """Move every part far below the field (or back, at the next :meth:`set_pose`)."""
-        if not visible:
-            for uid in self.all_uids:
-                p.resetBasePositionAndOrientation(uid, [0, 0, HIDDEN_Z], [0, 0, 0, 1],
-                                                  physicsClientId=self.client)
