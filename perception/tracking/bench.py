@@ -60,9 +60,8 @@ def _time_ours(frames: list, warmup: int) -> float:
     tracker = Tracker(TrackerConfig(**BENCH_CONFIG))
     times = []
     for tlwh, scores, classes, feats in frames:
-        boxes = np.c_[tlwh[:, :2], tlwh[:, :2] + tlwh[:, 2:]]
         t0 = time.perf_counter_ns()
-        tracker.update(boxes, scores, classes, feats)
+        tracker.update_tlwh(tlwh, scores, classes, feats)  # the peer's box format too
         times.append(time.perf_counter_ns() - t0)
     return float(np.median(times[warmup:])) / 1e6
 

@@ -161,14 +161,10 @@ class GalleryMetric:
         # Only the wanted pairs: per track its k first wanted detections, one batched
         # product (tracks, capacity, D) @ (tracks, D, k) over the galleries in place.
         t = len(rows)
-        wanted = np.count_nonzero(mask)
-        if wanted == 0:
+        per_row = np.add.reduce(mask, axis=1)  # wanted pairs per track
+        k = int(np.maximum.reduce(per_row))  # 1: no row wants two (the usual case)
+        if k == 0:
             return np.full((t, n), fill)
-        if wanted == np.count_nonzero(np.logical_or.reduce(mask, axis=1)):
-            k, per_row = 1, None  # no row wants two (the usual case)
-        else:
-            per_row = np.add.reduce(mask, axis=1)
-            k = int(np.maximum.reduce(per_row))
         if k == 1:  # the first wanted detection of each row (0 where none: padding)
             order = mask.argmax(axis=1)[:, None]
         else:  # (T, k) detection indices, wanted ones first, in order

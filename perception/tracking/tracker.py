@@ -18,7 +18,8 @@ from perception.tracking.config import TrackerConfig, pin_blas
 from perception.tracking.detection import Detections, xyxy_to_tlwh
 from perception.tracking.ground_projection import CameraModel
 from perception.tracking.iou_matching import iou_cost
-from perception.tracking.kalman_filter import CHI2INV95, KalmanFilter
+from perception.tracking.kalman_blocks import BlockKalmanFilter, blocks_to_full
+from perception.tracking.kalman_filter import CHI2INV95
 from perception.tracking.nn_matching import GalleryMetric
 from perception.tracking.outputs import frame_outputs, state_to_tlwh
 from perception.tracking.preprocessing import select_detections
@@ -43,11 +44,11 @@ class Tracker:
     def __init__(self, config: TrackerConfig | None = None) -> None:
         self.config = config if config is not None else TrackerConfig()
         pin_blas(self.config.blas_threads)
-        self.kf = KalmanFilter()
+        self.kf = BlockKalmanFilter()  # = KalmanFilter, bit for bit, on 2×2 blocks
         self.metric = GalleryMetric(self.config.max_cosine_distance, self.config.nn_budget)
         self.tracks: list[TrackRecord] = []
         self._mean = np.zeros((0, 8))
-        self._cov = np.zeros((0, 8, 8))
+        self._cov = np.zeros((0, 4, 4))  # covariance blocks (see kalman_blocks)
         self._next_id = 1
 
     # ------------------------------------------------------------------ public API
@@ -139,7 +140,7 @@ class Tracker:
 
     def state_of(self, index: int) -> tuple[np.ndarray, np.ndarray]:
         """Kalman mean ``(8,)`` and covariance ``(8, 8)`` of ``tracks[index]`` (copies)."""
-        return self._mean[index].copy(), self._cov[index].copy()
+        return self._mean[index].copy(), blocks_to_full(self._cov[index : index + 1])[0]
 
     # ------------------------------------------------------------------ internals
     def _step(self, tlwh: np.ndarray, cls: list[int], feats: np.ndarray) -> None:
@@ -161,7 +162,11 @@ class Tracker:
             n_init = self.config.n_init
             for t, d in matches:
                 rec = tracks[t]
-                rec.vote(cls[d])
+                c = cls[d]
+                if c == rec.class_id and c >= 0:  # the usual vote: the majority grows
+                    rec.class_votes[c] += 1
+                else:
+                    rec.vote(c)
                 rec.hits += 1
                 rec.time_since_update = 0
                 if rec.state == _CONFIRMED:
@@ -221,7 +226,7 @@ class Tracker:
             else:
                 rows = np.array(confirmed, dtype=np.intp)
                 mean, sinv = self._mean[rows], s_inv[rows]
-            gate = self.kf.gating_distance(mean, None, xyah, s_inv=sinv)
+            gate = self.kf.gating_distance(mean, sinv, xyah)
             inside = ~(gate > _GATE)  # as the reference: NaN stays inside
             # Pairs outside the gate cost INFTY whatever their appearance: not computed.
             lam = cfg.lambda_motion
@@ -276,6 +281,10 @@ class Tracker:
         the row of its new descriptor in ``feats`` (such a track has nothing pending);
         other confirmed tracks bring their ``pending`` list. Order: the tracks' order.
         """
+        if len(direct) == len(self.tracks):  # every track confirmed before and matched
+            active = [t.track_id for t in self.tracks]
+            self.metric.partial_fit(feats.take([direct[i] for i in active], axis=0), active, active)
+            return
         confirmed = [t for t in self.tracks if t.state == _CONFIRMED]
         active = [t.track_id for t in confirmed]
         rows = [direct.get(tid) for tid in active]
