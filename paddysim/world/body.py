@@ -11,6 +11,7 @@ the ground truth.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,17 +46,34 @@ class Part:
 
     def sample_points(self) -> tuple[np.ndarray, np.ndarray]:
         """Surface points (K, 3) in the part's local frame and the edges (E, 2) joining
-        them (mesh edges, or a box's 12 edges): used for hulls and waterline slicing."""
-        if self.kind == "box":
-            corners = meshes.box_corners(np.array(self.size))
-            diff = (np.abs(corners[:, None] - corners[None]) > 1e-12).sum(axis=2)
-            edges = np.argwhere(np.triu(diff == 1))
-            return corners, edges
-        mesh = self.local_mesh()
+        them (mesh edges, or a box's 12 edges): used for hulls and waterline slicing.
+        Read-only arrays, cached by shape (every episode reset rebuilds the same parts)."""
+        if self.kind == "mesh":
+            assert self.mesh is not None
+            return self.mesh.vertices, _mesh_edges(self.mesh)
+        return _shape_samples(self.kind, tuple(self.size))
+
+
+def _mesh_edges(mesh: meshes.Mesh) -> np.ndarray:
+    """The unique edges (E, 2) of a triangle mesh."""
+    tri = mesh.indices.reshape(-1, 3)
+    edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    return np.unique(edges, axis=0)
+
+
+@functools.lru_cache(maxsize=1024)
+def _shape_samples(kind: str, size: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+    if kind == "box":
+        corners = meshes.box_corners(np.array(size))
+        diff = (np.abs(corners[:, None] - corners[None]) > 1e-12).sum(axis=2)
+        points, edges = corners, np.argwhere(np.triu(diff == 1))
+    else:
+        mesh = Part("", kind, size, (0.0, 0.0, 0.0, 1.0)).local_mesh()
         assert mesh is not None
-        tri = mesh.indices.reshape(-1, 3)
-        edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
-        return mesh.vertices, np.unique(edges, axis=0)
+        points, edges = mesh.vertices, _mesh_edges(mesh)
+    points.setflags(write=False)
+    edges.setflags(write=False)
+    return points, edges
 
 
 @dataclass

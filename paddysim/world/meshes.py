@@ -6,6 +6,7 @@ at the origin, so that a mirrored copy (z negated) is the same shape for symmetr
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,10 +34,12 @@ class Mesh:
         return Mesh(self.vertices * scale, normals, self.indices)
 
 
+@functools.lru_cache(maxsize=1024)
 def capsule(radius: float, length: float, segments: int = 12, rings: int = 3) -> Mesh:
     """A capsule along z: a cylinder of ``length`` m capped by hemispheres of ``radius`` m.
 
     ``length`` = 0 gives a sphere. Vertices: segments x (2 * rings + 2) + 2 poles.
+    Cached (every episode reset rebuilds the same bodies): the arrays are read-only.
     """
     half = length / 2.0
     phis = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
@@ -68,7 +71,14 @@ def capsule(radius: float, length: float, segments: int = 12, rings: int = 3) ->
     last = 1 + (n_rings - 1) * segments
     for s in range(segments):
         tris.append((bottom, last + (s + 1) % segments, last + s))
-    return Mesh(np.asarray(verts), np.asarray(norms), np.asarray(tris, dtype=np.int64).ravel())
+    return _read_only(
+        Mesh(np.asarray(verts), np.asarray(norms), np.asarray(tris, dtype=np.int64).ravel()))
+
+
+def _read_only(mesh: Mesh) -> Mesh:
+    for a in (mesh.vertices, mesh.normals, mesh.indices):
+        a.setflags(write=False)
+    return mesh
 
 
 def cone(radius: float, height: float, segments: int = 16) -> Mesh:

@@ -8,6 +8,8 @@ and look-ahead are vectorised searches.
 
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,12 +17,22 @@ import numpy as np
 
 @dataclass
 class Path:
-    """A polyline (N, 2) in metres with arc length s (N,) and per-point straight flag."""
+    """A polyline (N, 2) in metres with arc length s (N,) and per-point straight flag.
+
+    The queries below run several times per world step, so they work on Python float
+    lists (``bisect`` and ``math``) rather than on small numpy arrays, whose per-call
+    overhead would dominate.
+    """
 
     points: np.ndarray
     s: np.ndarray
     straight: np.ndarray
     pass_start: np.ndarray  # (passes,) arc length where each straight pass begins
+
+    def __post_init__(self) -> None:
+        self._s = self.s.tolist()
+        self._x = self.points[:, 0].tolist()
+        self._y = self.points[:, 1].tolist()
 
     @classmethod
     def from_points(cls, points: np.ndarray, straight: np.ndarray,
@@ -31,39 +43,80 @@ class Path:
 
     @property
     def length(self) -> float:
-        return float(self.s[-1])
+        return self._s[-1]
 
     def point_at(self, s: float) -> np.ndarray:
         """Position (2,) at arc length ``s`` (clamped to the path)."""
-        s = min(max(float(s), 0.0), self.length)
-        # interpolate within the bracketing segment only: the same numbers as over the
-        # whole polyline, without scanning it (this runs every world step)
-        i = int(np.searchsorted(self.s, s, side="right"))
-        lo, hi = max(i - 1, 0), min(i + 1, len(self.s))
-        xs, pts = self.s[lo:hi], self.points[lo:hi]
-        return np.array([np.interp(s, xs, pts[:, 0]), np.interp(s, xs, pts[:, 1])])
+        arc = self._s
+        s = min(max(float(s), 0.0), arc[-1])
+        i = bisect.bisect_right(arc, s)  # arc[i - 1] <= s < arc[i]
+        if i >= len(arc):
+            return np.array([self._x[-1], self._y[-1]])
+        j = max(i - 1, 0)
+        t = (s - arc[j]) / (arc[i] - arc[j]) if arc[i] > arc[j] else 0.0
+        x, y = self._x, self._y
+        return np.array([x[j] + t * (x[i] - x[j]), y[j] + t * (y[i] - y[j])])
 
     def heading_at(self, s: float) -> float:
         """Tangent direction (rad) at arc length ``s``."""
-        i = int(np.clip(np.searchsorted(self.s, s) - 1, 0, len(self.s) - 2))
-        d = self.points[i + 1] - self.points[i]
-        return float(np.arctan2(d[1], d[0]))
+        i = min(max(bisect.bisect_left(self._s, s) - 1, 0), len(self._s) - 2)
+        return math.atan2(self._y[i + 1] - self._y[i], self._x[i + 1] - self._x[i])
+
+    def _segment(self, j: int, px: float, py: float) -> tuple[float, float]:
+        """Squared distance from (px, py) to segment j and the foot's fraction t in 0..1."""
+        x, y = self._x, self._y
+        ax, ay = x[j], y[j]
+        dx, dy = x[j + 1] - ax, y[j + 1] - ay
+        len2 = max(dx * dx + dy * dy, 1e-12)
+        t = min(max(((px - ax) * dx + (py - ay) * dy) / len2, 0.0), 1.0)
+        ex, ey = px - (ax + dx * t), py - (ay + dy * t)
+        return ex * ex + ey * ey, t
+
+    def _result(self, j: int, t: float, d2: float, px: float, py: float) -> tuple[float, float]:
+        x, y = self._x, self._y
+        dx, dy = x[j + 1] - x[j], y[j + 1] - y[j]
+        s = self._s[j] + t * math.sqrt(max(dx * dx + dy * dy, 1e-12))
+        cross = dx * (py - y[j]) - dy * (px - x[j])
+        return s, math.copysign(math.sqrt(d2), cross) if cross != 0.0 else 0.0
 
     def project(self, xy: np.ndarray, s_hint: float, window: float = 3.0) -> tuple[float, float]:
-        """Arc length of the closest point near ``s_hint`` and the signed cross-track
-        error (m, + = left of the path)."""
-        lo = np.searchsorted(self.s, s_hint - window)
-        hi = min(np.searchsorted(self.s, s_hint + window) + 1, len(self.s) - 1)
-        a, b = self.points[max(lo - 1, 0):hi], self.points[max(lo - 1, 0) + 1:hi + 1]
-        d = b - a
-        seg_len2 = np.maximum((d ** 2).sum(axis=1), 1e-12)
-        t = np.clip(((xy - a) * d).sum(axis=1) / seg_len2, 0.0, 1.0)
-        closest = a + d * t[:, None]
-        dist2 = ((xy - closest) ** 2).sum(axis=1)
-        j = int(np.argmin(dist2))
-        s = float(self.s[max(lo - 1, 0) + j] + t[j] * np.sqrt(seg_len2[j]))
-        cross = d[j, 0] * (xy[1] - a[j, 1]) - d[j, 1] * (xy[0] - a[j, 0])
-        return s, float(np.sign(cross) * np.sqrt(dist2[j]))
+        """Arc length of the closest point near ``s_hint`` (within ``window`` m of arc
+        length) and the signed cross-track error (m, + = left of the path).
+
+        A descent from the segment at ``s_hint`` finds the nearest segment when the point
+        is close to the path (the distance along the polyline is then unimodal: other rows
+        are 1.2 m away); farther off (an avoidance manoeuvre) the whole window is searched.
+        """
+        px, py = float(xy[0]), float(xy[1])
+        last = len(self._s) - 2
+        j = min(max(bisect.bisect_right(self._s, s_hint) - 1, 0), last)
+        d2, t = self._segment(j, px, py)
+        for step in (1, -1):
+            while 0 <= j + step <= last:
+                d2n, tn = self._segment(j + step, px, py)
+                if d2n >= d2:
+                    break
+                j, d2, t = j + step, d2n, tn
+        if d2 < _DESCENT_TRUSTED_M ** 2 and abs(self._s[j] - s_hint) <= window:
+            return self._result(j, t, d2, px, py)
+        return self._project_window(px, py, s_hint, window)
+
+    def _project_window(self, px: float, py: float, s_hint: float,
+                        window: float) -> tuple[float, float]:
+        """Exhaustive search of the segments within ``window`` m of ``s_hint``."""
+        lo = max(bisect.bisect_left(self._s, s_hint - window) - 1, 0)
+        hi = min(bisect.bisect_left(self._s, s_hint + window) + 1, len(self._s) - 1)
+        best = (math.inf, 0.0, lo)
+        for j in range(lo, hi):
+            d2, t = self._segment(j, px, py)
+            if d2 < best[0]:
+                best = (d2, t, j)
+        d2, t, j = best
+        return self._result(j, t, d2, px, py)
+
+
+#: Below this distance (m) to the path, the descent in :meth:`Path.project` is trusted.
+_DESCENT_TRUSTED_M = 0.3
 
 
 def boustrophedon(origin: np.ndarray, row_length: float, spacing: float, passes: int,
@@ -115,12 +168,12 @@ class PurePursuit:
         ``lateral_offset`` m to the left (for avoidance)."""
         self.s, _ = self.path.project(xy, self.s)
         s_goal = self.s + self.lookahead
-        goal = self.path.point_at(s_goal)
+        gx, gy = self.path.point_at(s_goal).tolist()
         if lateral_offset:
             h = self.path.heading_at(s_goal)
-            goal = goal + lateral_offset * np.array([-np.sin(h), np.cos(h)])
-        d = goal - xy
-        alpha = np.arctan2(d[1], d[0]) - heading
-        curvature = 2.0 * np.sin(alpha) / max(np.hypot(*d), 1e-6)
-        return float(np.clip(np.arctan(self.wheelbase * curvature), -self.max_steer,
-                             self.max_steer))
+            gx, gy = gx - lateral_offset * math.sin(h), gy + lateral_offset * math.cos(h)
+        dx, dy = gx - float(xy[0]), gy - float(xy[1])
+        alpha = math.atan2(dy, dx) - heading
+        curvature = 2.0 * math.sin(alpha) / max(math.hypot(dx, dy), 1e-6)
+        steer = math.atan(self.wheelbase * curvature)
+        return min(max(steer, -self.max_steer), self.max_steer)
