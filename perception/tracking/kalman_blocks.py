@@ -23,16 +23,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from perception.tracking.kalman_filter import (
-    _Q_CONST,
-    _R_CONST,
-    _R_STD,
-    _W_STD,
-    STD_WEIGHT_POSITION,
-    STD_WEIGHT_VELOCITY,
-)
+from perception.tracking.kalman_filter import _Q_CONST, _R_CONST, _R_STD, _W_STD, KalmanFilter
 
 _IDX = np.arange(4)
+_FULL = KalmanFilter()
 # Q's diagonal as flat blocks: per unit height (pp and vv entries), constants, float32 copy.
 _W16 = np.concatenate([_W_STD[:4], np.zeros(8), _W_STD[4:]])
 _W16_32 = _W16.astype(np.float32)
@@ -53,24 +47,10 @@ class BlockKalmanFilter:
 
     def initiate(self, measurements: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """New states from ``(N, 4)`` float32 ``x, y, a, h``: means ``(N, 8)``, blocks
-        ``(N, 4, 4)`` (diagonal covariance from the float32 height, as the reference)."""
-        z = np.asarray(measurements, dtype=np.float32)
-        n = len(z)
-        mean = np.zeros((n, 8))
-        mean[:, :4] = z
-        h = z[:, 3]
-        pos = (2 * STD_WEIGHT_POSITION) * h  # float32 arithmetic, as the reference
-        vel = (10 * STD_WEIGHT_VELOCITY) * h
-        blocks = np.zeros((n, 4, 4))
-        blocks[:, 0, 0] = np.square(pos.astype(np.float64))
-        blocks[:, 0, 1] = blocks[:, 0, 0]
-        blocks[:, 0, 2] = np.square(1e-2)
-        blocks[:, 0, 3] = blocks[:, 0, 0]
-        blocks[:, 3, 0] = np.square(vel.astype(np.float64))
-        blocks[:, 3, 1] = blocks[:, 3, 0]
-        blocks[:, 3, 2] = np.square(1e-5)
-        blocks[:, 3, 3] = blocks[:, 3, 0]
-        return mean, blocks
+        ``(N, 4, 4)`` — :meth:`KalmanFilter.initiate`'s, in block form (new tracks only,
+        not a per-frame cost)."""
+        mean, cov = _FULL.initiate(measurements)
+        return mean, full_to_blocks(cov)
 
     def predict(
         self, mean: np.ndarray, blocks: np.ndarray, fresh: np.ndarray | None = None
@@ -147,3 +127,16 @@ def blocks_to_full(blocks: np.ndarray) -> np.ndarray:
     cov[:, _IDX + 4, _IDX] = blocks[:, 2]
     cov[:, _IDX + 4, _IDX + 4] = blocks[:, 3]
     return cov
+
+
+def full_to_blocks(cov: np.ndarray) -> np.ndarray:
+    """``(T, 8, 8)`` covariances (of the block form) → ``(T, 4, 4)`` blocks."""
+    return np.stack(
+        [
+            cov[:, _IDX, _IDX],
+            cov[:, _IDX, _IDX + 4],
+            cov[:, _IDX + 4, _IDX],
+            cov[:, _IDX + 4, _IDX + 4],
+        ],
+        axis=1,
+    )

@@ -281,10 +281,6 @@ class Tracker:
         the row of its new descriptor in ``feats`` (such a track has nothing pending);
         other confirmed tracks bring their ``pending`` list. Order: the tracks' order.
         """
-        if len(direct) == len(self.tracks):  # every track confirmed before and matched
-            active = [t.track_id for t in self.tracks]
-            self.metric.partial_fit(feats.take([direct[i] for i in active], axis=0), active, active)
-            return
         confirmed = [t for t in self.tracks if t.state == _CONFIRMED]
         active = [t.track_id for t in confirmed]
         rows = [direct.get(tid) for tid in active]
