@@ -15,6 +15,7 @@ import numpy as np
 from paddysim.world import buffalo, farmer
 from paddysim.world.body import KinematicBody
 from paddysim.world.bullet import rot_z
+from paddysim.world.frustum import Frustum
 from paddysim.world.motion import Motion
 
 CLASS_OF_KIND = {"farmer": "person", "buffalo": "water_buffalo"}
@@ -67,11 +68,12 @@ class Actor:
             return farmer.pose_parts(self.looks, self.q)
         return buffalo.pose_parts(self.looks, self.q, self.phase)
 
-    def sync(self) -> None:
-        """Push the current pose to the PyBullet bodies (and their mirrors)."""
+    def sync(self, frustum: Frustum | None = None) -> None:
+        """Push the current pose to the PyBullet bodies (and their mirrors); parts outside
+        ``frustum``, when given, are parked (see ``KinematicBody.set_pose``)."""
         pos, rot = self.part_poses()
         root = np.array([self.motion.x, self.motion.y, 0.0])
-        self.body.set_pose(root, rot_z(self.motion.heading), pos, rot)
+        self.body.set_pose(root, rot_z(self.motion.heading), pos, rot, frustum)
 
 
 def make_actor(client: int, actor_id: int, kind: str, motion: Motion, rng: np.random.Generator,

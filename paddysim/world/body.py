@@ -18,6 +18,7 @@ import numpy as np
 
 from paddysim.world import meshes
 from paddysim.world.bullet import matrix_to_quaternion, mirror_quaternion, p
+from paddysim.world.frustum import Frustum
 
 HIDDEN_Z = -500.0  # where hidden parts wait (below everything, outside the frustum)
 
@@ -81,7 +82,9 @@ class KinematicBody:
     """The PyBullet bodies of one actor's parts (and their mirrors).
 
     After :meth:`set_pose`, ``world_pos`` (P, 3) and ``world_rot`` (P, 3, 3) hold the parts'
-    poses in the world frame.
+    poses in the world frame. Given a camera frustum, ``set_pose`` parks the parts (and
+    mirrors) that it cannot see at ``HIDDEN_Z`` instead, so that a render does not pay for
+    them; without one, every part is placed (collision queries need them all).
     """
 
     client: int
@@ -104,6 +107,12 @@ class KinematicBody:
                 self.mirror_uids.append(self._create(part, mirrored=True))
         self.world_pos = np.zeros((len(self.parts), 3))
         self.world_rot = np.tile(np.eye(3), (len(self.parts), 1, 1))
+        # bounding radius (m) of each part about its origin, for frustum culling
+        self.part_radius = np.array([float(np.linalg.norm(pts, axis=1).max()) for pts, _ in
+                                     samples])
+        # which bodies sit at HIDDEN_Z now (all do when created)
+        self._parked = np.ones(len(self.uids), bool)
+        self._mirror_parked = np.ones(len(self.mirror_uids), bool)
 
     def _create(self, part: Part, mirrored: bool) -> int:
         rgba = list(part.rgba)
@@ -136,19 +145,32 @@ class KinematicBody:
         return self.uids + self.mirror_uids
 
     def set_pose(self, root_pos: np.ndarray, root_rot: np.ndarray, local_pos: np.ndarray,
-                 local_rot: np.ndarray) -> None:
+                 local_rot: np.ndarray, frustum: Frustum | None = None) -> None:
         """Place the parts: root frame (3,), (3, 3) in the world; parts (P, 3), (P, 3, 3)
-        in the root frame."""
+        in the root frame. With ``frustum``, parts and mirrors it cannot see are parked."""
         self.world_pos = root_pos + local_pos @ root_rot.T
         self.world_rot = root_rot @ local_rot
         quats = matrix_to_quaternion(self.world_rot)
-        reset = p.resetBasePositionAndOrientation
-        for uid, pos, q in zip(self.uids, self.world_pos, quats, strict=True):
-            reset(uid, pos.tolist(), q.tolist(), physicsClientId=self.client)
+        if frustum is None:
+            show = np.ones(len(self.uids), bool)
+        else:
+            show = frustum.spheres_visible(self.world_pos, self.part_radius)
+        self._place(self.uids, self._parked, show, self.world_pos, quats)
         if self.reflect:
-            mq = mirror_quaternion(quats)
-            for uid, pos, q in zip(self.mirror_uids, self.world_pos, mq, strict=True):
-                reset(uid, [pos[0], pos[1], -pos[2]], q.tolist(), physicsClientId=self.client)
+            mirrored_pos = self.world_pos * np.array([1.0, 1.0, -1.0])
+            mirror_show = show if frustum is None else \
+                frustum.spheres_visible(mirrored_pos, self.part_radius)
+            self._place(self.mirror_uids, self._mirror_parked, mirror_show, mirrored_pos,
+                        mirror_quaternion(quats))
+
+    def _place(self, uids: list[int], parked: np.ndarray, show: np.ndarray, pos: np.ndarray,
+               quats: np.ndarray) -> None:
+        reset, kw = p.resetBasePositionAndOrientation, dict(physicsClientId=self.client)
+        for i in np.nonzero(show)[0]:
+            reset(uids[i], pos[i].tolist(), quats[i].tolist(), **kw)
+        for i in np.nonzero(~show & ~parked)[0]:  # newly out of view
+            reset(uids[i], [0.0, 0.0, HIDDEN_Z], [0.0, 0.0, 0.0, 1.0], **kw)
+        parked[:] = ~show
 
     def surface_points(self) -> tuple[np.ndarray, np.ndarray]:
         """World surface samples (K, 3) of all parts and the part index of each (K,)."""

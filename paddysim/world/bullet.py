@@ -8,6 +8,7 @@ warns once.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import pkgutil
 import sys
@@ -16,6 +17,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+
+from paddysim.world.egl_shadow import disable_shadow_pass
 
 
 @contextlib.contextmanager
@@ -65,6 +68,7 @@ class BulletSession:
     client: int
     renderer: int
     egl: bool
+    shadow_pass: bool = False  # whether the EGL plugin still renders its shadow map
 
     def close(self) -> None:
         with quiet_native_stdout(), contextlib.suppress(p.error):
@@ -85,7 +89,9 @@ def connect(time_step: float, use_egl: bool = True) -> BulletSession:
                                       physicsClientId=client)
                 egl = plugin >= 0
     renderer = p.ER_BULLET_HARDWARE_OPENGL if egl else p.ER_TINY_RENDERER
-    return BulletSession(client=client, renderer=renderer, egl=egl)
+    # the plugin's shadow map costs ~40 % of a frame and shows nothing here (egl_shadow.py)
+    shadow_pass = egl and not disable_shadow_pass(loader.get_filename())
+    return BulletSession(client=client, renderer=renderer, egl=egl, shadow_pass=shadow_pass)
 
 
 def warn_tiny_renderer() -> None:
@@ -110,29 +116,30 @@ def mirror_quaternion(quat: np.ndarray) -> np.ndarray:
 
 
 def matrix_to_quaternion(rot: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) to quaternions (..., 4) in PyBullet's xyzw order."""
+    """Rotation matrices (..., 3, 3) to quaternions (..., 4) in PyBullet's xyzw order.
+
+    Each matrix takes the numerically safe branch of the classic conversion (largest of
+    the trace and the diagonal); all four are computed array-wide and one is picked."""
     rot = np.asarray(rot, dtype=float)
     m = rot.reshape(-1, 3, 3)
-    quats = np.empty((m.shape[0], 4))
-    tr = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
-    for i in range(m.shape[0]):  # tiny counts (parts of one body); branchy, clear
-        r = m[i]
-        if tr[i] > 0:
-            s = np.sqrt(tr[i] + 1.0) * 2
-            quats[i] = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s,
-                        (r[1, 0] - r[0, 1]) / s, 0.25 * s]
-        elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
-            s = np.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2]) * 2
-            quats[i] = [0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s,
-                        (r[2, 1] - r[1, 2]) / s]
-        elif r[1, 1] > r[2, 2]:
-            s = np.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2]) * 2
-            quats[i] = [(r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s,
-                        (r[0, 2] - r[2, 0]) / s]
-        else:
-            s = np.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1]) * 2
-            quats[i] = [(r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s,
-                        (r[1, 0] - r[0, 1]) / s]
+    r00, r01, r02 = m[:, 0, 0], m[:, 0, 1], m[:, 0, 2]
+    r10, r11, r12 = m[:, 1, 0], m[:, 1, 1], m[:, 1, 2]
+    r20, r21, r22 = m[:, 2, 0], m[:, 2, 1], m[:, 2, 2]
+    tr = r00 + r11 + r22
+    with np.errstate(invalid="ignore", divide="ignore"):  # unpicked branches may be NaN
+        s0 = np.sqrt(tr + 1.0) * 2
+        s1 = np.sqrt(1.0 + r00 - r11 - r22) * 2
+        s2 = np.sqrt(1.0 + r11 - r00 - r22) * 2
+        s3 = np.sqrt(1.0 + r22 - r00 - r11) * 2
+        candidates = np.stack([
+            np.stack([(r21 - r12) / s0, (r02 - r20) / s0, (r10 - r01) / s0, 0.25 * s0], -1),
+            np.stack([0.25 * s1, (r01 + r10) / s1, (r02 + r20) / s1, (r21 - r12) / s1], -1),
+            np.stack([(r01 + r10) / s2, 0.25 * s2, (r12 + r21) / s2, (r02 - r20) / s2], -1),
+            np.stack([(r02 + r20) / s3, (r12 + r21) / s3, 0.25 * s3, (r10 - r01) / s3], -1),
+        ])
+    branch = np.where(tr > 0, 0, np.where((r00 > r11) & (r00 > r22), 1,
+                                          np.where(r11 > r22, 2, 3)))
+    quats = candidates[branch, np.arange(len(m))]
     return quats.reshape(rot.shape[:-2] + (4,))
 
 
@@ -155,13 +162,18 @@ def rot_x(roll: float) -> np.ndarray:
 
 
 def align_z_to(direction: np.ndarray) -> np.ndarray:
-    """A rotation (3, 3) taking the local z axis onto ``direction`` (any length > 0)."""
-    d = np.asarray(direction, dtype=float)
-    d = d / np.linalg.norm(d)
-    z = np.array([0.0, 0.0, 1.0])
-    v = np.cross(z, d)
-    c = float(np.dot(z, d))
-    if np.linalg.norm(v) < 1e-9 or 1.0 + c < 1e-9:  # (anti)parallel: 1 / (1 + c) blows up
+    """A rotation (3, 3) taking the local z axis onto ``direction`` (any length > 0).
+
+    Rodrigues' formula for the shortest rotation, written out: with d the unit direction
+    and c = d_z, R = I + [v]x + [v]x^2 / (1 + c) for v = z x d. Scalar maths: posing calls
+    this about 70 times a frame.
+    """
+    x, y, z = (float(v) for v in direction)
+    n = math.sqrt(x * x + y * y + z * z)
+    x, y, c = x / n, y / n, z / n
+    if x * x + y * y < 1e-18 or 1.0 + c < 1e-9:  # (anti)parallel: 1 / (1 + c) blows up
         return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + vx + vx @ vx * (1.0 / (1.0 + c))
+    k = 1.0 / (1.0 + c)
+    return np.array([[1.0 - x * x * k, -x * y * k, x],
+                     [-x * y * k, 1.0 - y * y * k, y],
+                     [-x, -y, c]])

@@ -4,10 +4,11 @@ Layout: the field spans x in [0, size_x], y in [0, size_y] (m); the water surfac
 plane z = 0, semi-transparent so that mirrored bodies below it read as reflections (see
 ``body.py``). Planted rows are static over a run: the passes the machine finished before
 the run started (south of its start row) and its own pass behind it. A tile is one pass
-(4 rows, 1.2 m) wide and up to 24 m long.
+(4 rows, 1.2 m) wide and up to 4 m long: short tiles cull well.
 
-Level of detail: every planted tile has a coarse mesh (one blade per hill); tiles within
-``detail_radius`` m of the camera swap to a detailed mesh (three blades per hill).
+Level of detail, by the tile centre's distance from the camera: three blades per hill
+within ``detail_radius`` m, one blade per hill within ``coarse_radius`` m, one ribbon per
+row beyond; tiles outside the camera's frustum are not in the scene at all.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 from paddysim.world import meshes, seedlings
 from paddysim.world.bullet import p
+from paddysim.world.frustum import Frustum
 from paddysim.world.meshes import ObjCache
 
 BACKGROUND_RGB = np.array([0.7, 0.7, 0.8])  # the EGL renderer's clear colour
@@ -32,8 +34,9 @@ class FieldConfig:
     turbidity: float = 0.55
     seedling_height: tuple[float, float] = (0.15, 0.30)
     seedling_rgb: tuple[float, float, float] = (0.32, 0.58, 0.2)
-    tile: tuple[float, float] = (24.0, 1.2)  # m: along the rows (at most), across (one pass)
-    detail_radius: float = 14.0
+    tile: tuple[float, float] = (4.0, 1.2)  # m: along the rows (at most), across (one pass)
+    detail_radius: float = 10.0
+    coarse_radius: float = 20.0
     bund_height: float = 0.35
     bund_width: float = 0.6
 
@@ -54,9 +57,9 @@ def water_plane_rgba(cfg: FieldConfig) -> list[float]:
 class Field:
     """Builds the field's bodies in ``client`` and keeps the seedling LOD current.
 
-    Seedling tiles exist as PyBullet bodies only while the camera can see them: every
-    body costs the renderer a draw call (about 0.1 ms here) even when out of view, so
-    tiles outside the camera's view sector are removed, near ones get the detailed mesh.
+    Seedling tiles exist as PyBullet bodies only while the camera's frustum may hold them:
+    every body costs the renderer a draw call and its triangles' vertex work even when out
+    of view, so tiles outside are removed (a body is created again in about 0.3 ms).
     """
 
     def __init__(self, client: int, cfg: FieldConfig, rng: np.random.Generator,
@@ -85,9 +88,12 @@ class Field:
         self._origins = np.array(origins, float).reshape(-1, 2)
         self._sizes = sizes
         self._centres = self._origins + np.array(sizes, float).reshape(-1, 2) / 2
-        self._radius = np.hypot(*np.array(sizes, float).reshape(-1, 2).T) / 2
+        top = cfg.seedling_height[1]
+        self._sphere_centres = np.column_stack([self._centres, np.full(len(origins), top / 2)])
+        half = np.array(sizes, float).reshape(-1, 2) / 2
+        self._radius = np.sqrt((half ** 2).sum(axis=1) + (top / 2 + 0.02) ** 2)
         self._proto = np.array(kinds, int)
-        self._level = np.zeros(len(origins), int)  # 0 absent, 1 coarse, 2 detailed
+        self._level = np.zeros(len(origins), int)  # LEVELS: 0 absent ... 3 detailed
         self._uid = np.full(len(origins), -1, int)
 
     @property
@@ -99,14 +105,18 @@ class Field:
         return int((self._level > 0).sum())
 
     PROTOTYPES = 3  # distinct seedling layouts per tile size and level
+    ABSENT, RIBBONS, COARSE, DETAILED = 0, 1, 2, 3
 
     def _shape(self, size: tuple[float, float], level: int, proto: int) -> int:
         """The visual shape of a tile (built on first use, then shared)."""
         key = (size, level, proto)
         if key not in self._shapes:
             rng = np.random.default_rng([int(self._rng.integers(2**31)), level, proto])
-            mesh = seedlings.tile_mesh(rng, size, self.cfg.seedling_height,
-                                       1 if level == 1 else 3)
+            if level == self.RIBBONS:
+                mesh = seedlings.row_ribbons(rng, size, self.cfg.seedling_height)
+            else:
+                mesh = seedlings.tile_mesh(rng, size, self.cfg.seedling_height,
+                                           1 if level == self.COARSE else 3)
             self._shapes[key] = p.createVisualShape(
                 p.GEOM_MESH, fileName=ObjCache.path(mesh),
                 rgbaColor=[*self.cfg.seedling_rgb, 1.0], physicsClientId=self.client)
@@ -149,18 +159,17 @@ class Field:
     def static_uids(self) -> list[int]:
         return [self.water_uid, *self.bund_uids, *self.scenery_uids]
 
-    def update_lod(self, camera_xy: np.ndarray, camera_yaw: float,
-                   half_fov: float = np.radians(45)) -> None:
-        """Detailed tiles near the camera, coarse ones farther, none outside its view."""
+    def update_lod(self, camera_xy: np.ndarray, frustum: Frustum) -> None:
+        """Put the tiles that ``frustum`` may see in the scene, at the level of detail of
+        their distance (m) from the camera at ``camera_xy``; remove the others."""
         if not len(self._origins):
             return
-        d = self._centres - camera_xy
-        dist = np.hypot(d[:, 0], d[:, 1])
-        ang = np.abs((np.arctan2(d[:, 1], d[:, 0]) - camera_yaw + np.pi) % (2 * np.pi) - np.pi)
-        # a tile is in view if any part of it may be: widen the sector by its radius
-        slack = np.arcsin(np.clip(self._radius / np.maximum(dist, 1e-6), 0, 1))
-        visible = (ang < half_fov + slack) | (dist < self._radius)
-        level = np.where(visible, np.where(dist < self.cfg.detail_radius, 2, 1), 0)
+        dist = np.hypot(*(self._centres - camera_xy).T)
+        visible = frustum.spheres_visible(self._sphere_centres, self._radius)
+        cfg = self.cfg
+        level = np.where(dist < cfg.detail_radius, self.DETAILED,
+                         np.where(dist < cfg.coarse_radius, self.COARSE, self.RIBBONS))
+        level = np.where(visible, level, self.ABSENT)
         for i in np.nonzero(level != self._level)[0]:
             if self._uid[i] >= 0:
                 p.removeBody(int(self._uid[i]), physicsClientId=self.client)

@@ -1,9 +1,11 @@
-"""Rice seedling meshes per field tile, at two levels of detail.
+"""Rice seedling meshes per field tile, at three levels of detail.
 
 A hill (a clump of seedlings) is 3 crossed blades (detailed) or one blade (coarse); each
-blade is a double-sided triangle. A tile holds every hill of a ``tile`` x ``tile`` m patch
-of rows in one mesh, so that the renderer's cost — per draw call, not per triangle — stays
-low. Tiles share a few prototype meshes (instancing), so building a 50 m field is quick.
+blade is a double-sided triangle. Far away, where a blade is under a pixel wide and the
+rows merge into lines, a row is one ragged green ribbon (``row_ribbons``). A tile holds
+every hill of a patch of rows in one mesh (one draw call); tiles share a few prototype
+meshes, so building a 50 m field is quick. On this renderer triangles cost even off
+screen, so the far level matters most.
 """
 
 from __future__ import annotations
@@ -48,4 +50,34 @@ def tile_mesh(rng: np.random.Generator, tile: tuple[float, float], height: tuple
     back = verts[:, ::-1].reshape(-1, 3)
     normals = np.concatenate([np.repeat(normal, 3, 0), np.repeat(-normal * [1, 1, -1], 3, 0)])
     vertices = np.concatenate([front, back])
+    return Mesh(vertices, normals, np.arange(len(vertices), dtype=np.int64))
+
+
+RIBBON_SEGMENT = 0.6  # m along a row per ribbon quad
+
+
+def row_ribbons(rng: np.random.Generator, tile: tuple[float, float],
+                height: tuple[float, float]) -> Mesh:
+    """Each row of a ``tile`` = (x, y) m patch as one vertical, double-sided ribbon along x
+    whose ragged top edge rises to 0.6-0.9 of a seedling's height (a far row shows its
+    blades' dense lower part; its sparse tips are under a pixel). 8 triangles per
+    ``RIBBON_SEGMENT`` m of row."""
+    ys = np.arange(ROW_SPACING / 2, tile[1] - 1e-6, ROW_SPACING)
+    n_seg = max(1, int(np.ceil(tile[0] / RIBBON_SEGMENT)))
+    xs = np.linspace(0.0, tile[0], n_seg + 1)
+    quads = []
+    for y in ys:
+        top = rng.uniform(0.6, 0.9, n_seg + 1) * rng.uniform(*height, n_seg + 1)
+        for k in range(n_seg):
+            x0, x1 = xs[k], xs[k + 1]
+            quads.append([[x0, y, -0.02], [x1, y, -0.02], [x1, y, top[k + 1]], [x0, y, top[k]]])
+    q = np.array(quads, float).reshape(-1, 4, 3)
+    front = q[:, [0, 1, 2, 0, 2, 3]]  # two triangles per quad, facing -y
+    back = front[:, ::-1]
+    # normals lean up like the blades', so that far rows shade like near ones
+    n_front = np.array([0.0, -1.0, 0.35]) / np.hypot(1.0, 0.35)
+    n_back = n_front * [1, -1, 1]
+    vertices = np.concatenate([front.reshape(-1, 3), back.reshape(-1, 3)])
+    normals = np.concatenate([np.tile(n_front, (front.size // 3, 1)),
+                              np.tile(n_back, (back.size // 3, 1))])
     return Mesh(vertices, normals, np.arange(len(vertices), dtype=np.int64))

@@ -25,6 +25,7 @@ from paddysim.world.bullet import (
     warn_tiny_renderer,
 )
 from paddysim.world.field import Field, FieldConfig
+from paddysim.world.frustum import Frustum
 from paddysim.world.gps import RtkGps
 from paddysim.world.motion import Motion
 from paddysim.world.path import PurePursuit, boustrophedon
@@ -185,13 +186,14 @@ class World:
             actor.step(self.dt, self._position_of)
         self.t += self.dt
 
-    def sync(self) -> None:
-        """Pose every PyBullet body for the current state."""
+    def sync(self, frustum: Frustum | None = None) -> None:
+        """Pose every PyBullet body for the current state; with a camera ``frustum``, the
+        parts it cannot see are parked instead (a render's sync, not a collision query's)."""
         st = self.machine.state
         self.machine_body.set_pose(np.array([st.x, st.y, 0.0]), st.rotation(),
-                                   self._machine_pos, self._machine_rot)
+                                   self._machine_pos, self._machine_rot, frustum)
         for actor in self.actors:
-            actor.sync()
+            actor.sync(frustum)
 
     def camera_pose(self) -> np.ndarray:
         assert self.camera is not None
@@ -201,9 +203,10 @@ class World:
         """Sync the bodies and render the camera frame for the current time."""
         if self.camera is None:
             raise RuntimeError("this world was built with render=False")
-        self.sync()
         pose = self.camera_pose()
-        self.field.update_lod(pose[:2, 3], self.machine.state.yaw)
+        frustum = self.camera.frustum(pose)
+        self.sync(frustum)
+        self.field.update_lod(pose[:2, 3], frustum)
         frame = self.camera.render(self.frame_index, self.t, pose)
         self.frame_index += 1
         return frame
