@@ -79,8 +79,8 @@ def _load_base(path: str) -> int | None:
     return None
 
 
-def disable_shadow_pass(plugin_path: str) -> bool:
-    """Clear the loaded plugin's ``useShadowMap`` flag; True when the pass is off now."""
+def set_shadow_pass(plugin_path: str, enabled: bool) -> bool:
+    """Set the loaded plugin's ``useShadowMap`` flag; True when it now reads ``enabled``."""
     try:
         sym = _symbol(plugin_path, SYMBOL)
     except (OSError, struct.error, ValueError, IndexError):
@@ -89,9 +89,12 @@ def disable_shadow_pass(plugin_path: str) -> bool:
     if sym is None or base is None or sym[1] != 1:
         return False
     flag = ctypes.c_uint8.from_address(base + sym[0])
-    if flag.value == 0:
-        return True
-    if flag.value != 1:
+    if flag.value not in (0, 1):  # not a bool: not the byte we think it is
         return False
-    flag.value = 0
+    flag.value = int(enabled)
     return True
+
+
+def disable_shadow_pass(plugin_path: str) -> bool:
+    """Switch the pass off; True when it is off now."""
+    return set_shadow_pass(plugin_path, False)
