@@ -3,8 +3,10 @@ reflections, and the physics/actor step time.
 
 The scene: the default field (seedlings on the passes beside the machine, with level of
 detail), four farmers and two buffaloes in view, the machine driving. Each frame is one
-``getCameraImage`` (colour, depth, segmentation) plus the image effects; ground truth is
-timed separately. Goal: >= 25 FPS with the full field and reflections on 2 CPU cores.
+``getCameraImage`` (colour, depth, segmentation) plus the image effects, with the bodies
+outside the camera frustum parked and the EGL plugin's shadow-map pass off (it shows
+nothing here; ``shadow_pass`` in the JSON says whether it could be switched off); ground
+truth is timed separately. Goal: >= 25 FPS with the full field and reflections on 2 CPU cores.
 """
 
 from __future__ import annotations
@@ -65,6 +67,7 @@ def measure(reflections: bool, frames: int) -> dict:
             "seedling_tiles_live": world.field.live_tiles,
             "seedling_tiles_total": world.field.tile_count,
             "egl": world.session.egl,
+            "shadow_pass": world.session.shadow_pass,  # the EGL plugin's (see egl_shadow.py)
         }, step_ms
     finally:
         world.close()

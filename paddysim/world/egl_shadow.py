@@ -67,9 +67,12 @@ def _symbol(path: str, name: bytes) -> tuple[int, int] | None:
 def _load_base(path: str) -> int | None:
     """Where the shared object at ``path`` is mapped in this process (offset-0 mapping)."""
     real = os.path.realpath(path)
+    name = os.path.basename(real)
     try:
         with open("/proc/self/maps", encoding="utf-8") as fh:
             for line in fh:
+                if name not in line:
+                    continue
                 fields = line.split()
                 if len(fields) >= 6 and fields[2] == "00000000" and \
                         os.path.realpath(fields[5]) == real:
