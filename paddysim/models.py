@@ -24,7 +24,10 @@ BIN = Path(sys.executable).parent
 TRAIN_IMAGES, HELDOUT_IMAGES = 2400, 400
 TRAIN_SEED, HELDOUT_SEED = 1, 1001
 EPOCHS, BATCH, IMG = 8, 8, 416  # both detectors: the Table 3 comparison at equal training
-MORE_EPOCHS = 16  # the shipped improved model trains on from epoch 8 to here
+MORE_EPOCHS = 16  # the improved model trains on from epoch 8 to here
+# ... then is fine-tuned on a second, larger dataset (its validation loss had levelled off
+# on the first): this is the shipped yolov3-paddy-lite
+FINETUNE_IMAGES, FINETUNE_SEED, FINETUNE_EPOCHS = 4800, 2, 14
 
 
 def steps(data: Path) -> dict[str, list[str]]:
@@ -52,12 +55,21 @@ def steps(data: Path) -> dict[str, list[str]]:
                             "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite"),
                             "--epochs", str(MORE_EPOCHS), "--batch-size", str(BATCH),
                             "--img-size", str(IMG), "--quiet"],
+        "data-b": [pd, "dataset", "--images", str(FINETUNE_IMAGES), "--out",
+                   str(data / "train-b"), "--seed", str(FINETUNE_SEED), "--workers", "2",
+                   "--frames-per-episode", "12", "--quiet"],
+        "paddy-lite-b": [pc, "train", "--data", str(data / "train-b"), "--config",
+                         "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite-b"),
+                         "--epochs", str(FINETUNE_EPOCHS), "--batch-size", str(BATCH),
+                         "--img-size", str(IMG), "--init",
+                         str(data / "yolov3-paddy-lite" / "best.pt"), "--quiet"],
         "encoder": [pc, "train-encoder", "--crops", str(data / "train" / "crops"), "--out",
                     str(data / "encoder"), "--epochs", "15", "--threads", "1", "--quiet"],
         "table3": [pc, "evaluate", "--weights", str(data / "yolov3-lite" / "best.pt"),
                    "--weights", str(data / "yolov3-paddy-lite-e8" / "best.pt"), "--data",
                    str(data / "heldout"), "--json", str(data / "table3.json")],
-        "heldout-eval": [pc, "evaluate", "--weights", str(data / "yolov3-paddy-lite" / "best.pt"),
+        "heldout-eval": [pc, "evaluate", "--weights",
+                         str(data / "yolov3-paddy-lite-b" / "best.pt"),
                          "--data", str(data / "heldout"), "--json",
                          str(data / "heldout-eval.json")],
     }
@@ -88,7 +100,10 @@ def _relative(log: dict) -> dict:
 def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
     from perception.detector.weights import read_weights_file
 
-    train_dir = data / name
+    stages = [data / name]  # training folders, in order; the last one's best.pt ships
+    if name == "yolov3-paddy-lite" and (data / f"{name}-b" / "summary.json").exists():
+        stages.append(data / f"{name}-b")
+    train_dir = stages[-1]
     summary = json.loads((train_dir / "summary.json").read_text())
     weights = read_weights_file(train_dir / "best.pt")
     shutil.copyfile(train_dir / "best.pt", out / f"{name}.pt")
@@ -104,9 +119,12 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
         eval_key = "table3"
     key = "paddy-lite" if name == "yolov3-paddy-lite" else "lite"
     # the epochs' own times (a resumed training's log only covers its last part)
-    with open(train_dir / "history.csv") as fh:
-        rows = list(csv.DictReader(fh))
+    rows = []
+    for stage in stages:
+        with open(stage / "history.csv") as fh:
+            rows += list(csv.DictReader(fh))
     train_min = sum(float(r["seconds"]) for r in rows) / 60
+    fine_tuned = len(stages) > 1 and "paddy-lite-b" in log
     lines = [
         f"# Model card: `{name}.pt`", "",
         f"- **Network**: `{name}` ({'improved, 2 scales (13, 26)' if 'paddy' in name else 'standard, 3 scales (13, 26, 52)'}), input {summary['img_size']} px, classes person, water_buffalo.",
@@ -115,8 +133,15 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
         *([f"- **Trained on** from the epoch-{EPOCHS} snapshot (kept for Table 3): "
            f"`{log['paddy-lite-more']['command']}`"] if name == "yolov3-paddy-lite"
           and "paddy-lite-more" in log else []),
+        *([f"- **Fine-tuned** from that run's best epoch on a second, larger dataset "
+           f"(`{log['data-b']['command']}`, seed {FINETUNE_SEED}; the first run's validation "
+           f"loss had levelled off): `{log['paddy-lite-b']['command']}`. This is the shipped "
+           "file; it keeps the first run's anchors."] if fine_tuned else []),
         f"- **Anchors** (k-means, 1 − IoU, px at {summary['img_size']}): {anchors}",
-        f"- **Epochs run**: {summary['epochs_run']} (best epoch {summary['best_epoch']}, stopped early: {summary['stopped_early']}); training time {train_min:.1f} min on 2 CPU cores (shared with other work at times).",
+        f"- **Epochs run**: {len(rows)} in all"
+        + (f" ({summary['epochs_run']} in the fine-tuning, best epoch {summary['best_epoch']} "
+           f"of it" if fine_tuned else f" (best epoch {summary['best_epoch']}")
+        + f", stopped early: {summary['stopped_early']}); training time {train_min:.1f} min on 2 CPU cores (shared with other work at times).",
         f"- **Best validation loss**: {summary['best_val_loss']:.3f}; per scale: "
         + ", ".join(f"{k} {v:.3f}" for k, v in summary["best_val_per_scale"].items()),
         f"- **Loss curve**: `{name}-loss.png`", "",

@@ -26,8 +26,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--max-images", type=int, default=None, help="use only this many images")
     tr.add_argument("--max-batches", type=int, default=None, help="cap on batches per epoch (smoke tests)")
     tr.add_argument("--init", default=None, help="weights file to start from (transfer learning)")
-    tr.add_argument("--anchors", choices=("kmeans", "config"), default="kmeans",
-                    help="k-means over the training labels, or the config's defaults")
+    tr.add_argument("--anchors", choices=("kmeans", "config", "init"), default=None,
+                    help="k-means over the training labels, the config's defaults, or those "
+                         "of the --init weights (the default with --init: fine-tuning)")
     tr.add_argument("--threads", type=int, default=2, help="torch threads")
     tr.add_argument("--no-resume", action="store_true", help="ignore OUT/last.pt and start over")
     tr.add_argument("--quiet", action="store_true", help="no progress output")

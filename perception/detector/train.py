@@ -54,7 +54,9 @@ def _transfer(model: YOLOv3, init: str) -> int:
     """Copy every tensor of ``init`` whose name and shape match; returns how many."""
     source, _ = load_weights(init)
     own = model.state_dict()
-    matched = {k: v for k, v in source.state_dict().items() if k in own and own[k].shape == v.shape}
+    # anchors are not weights: --anchors chooses them (and rescales the init's to this size)
+    matched = {k: v for k, v in source.state_dict().items()
+               if k in own and own[k].shape == v.shape and k != "anchors"}
     model.load_state_dict(matched, strict=False)
     return len(matched)
 
@@ -103,7 +105,7 @@ def train(
     max_images: int | None = None,
     max_batches: int | None = None,
     init: str | None = None,
-    anchors: str = "kmeans",
+    anchors: str | None = None,
     threads: int | None = 2,
     resume: bool = True,
     quiet: bool = False,
@@ -121,7 +123,10 @@ def train(
         workers: DataLoader worker processes. max_images: use only this many images.
         max_batches: cap on batches per epoch (smoke tests). init: weights file to start
             from (tensors matching by name and shape are copied: transfer learning).
-        anchors: ``kmeans`` (over the training labels, k = 3 per scale) or ``config``.
+        anchors: ``kmeans`` (over the training labels, k = 3 per scale), ``config``, or
+            ``init`` (the ``init`` file's own, rescaled to this input size, so that
+            fine-tuning keeps what its boxes are relative to). Default: ``init`` when
+            ``init`` is given and has as many scales, else ``kmeans``.
         threads: torch intra-op threads. resume: continue from ``out_dir/last.pt``.
         quiet: no progress bar or per-epoch lines.
 
@@ -149,7 +154,19 @@ def train(
         model = YOLOv3(cfg, state["model"]["anchors"], size)
         model.load_state_dict(state["model"]["state_dict"])
     else:
-        model = build_model(cfg, _choose_anchors(cfg, train_s, spec.names, size, anchors, spec.seed), size)
+        if anchors == "init" and not init:
+            raise InputError("--anchors init: needs --init, the weights file to take them from.")
+        init_anchors = load_weights(init)[0].anchors_for(size).detach().clone() if init else None
+        fits = init_anchors is not None and init_anchors.shape[0] == cfg.num_scales
+        if anchors == "init" and not fits:
+            raise InputError(f"{init}: its anchors cover {init_anchors.shape[0]} scales; config "
+                             f"{cfg.name!r} predicts at {cfg.num_scales}.")
+        if anchors == "init" or (anchors is None and fits):
+            chosen = init_anchors
+        else:
+            chosen = _choose_anchors(cfg, train_s, spec.names, size, anchors or "kmeans",
+                                     spec.seed)
+        model = build_model(cfg, chosen, size)
         if init:
             n = _transfer(model, init)
             if not quiet:

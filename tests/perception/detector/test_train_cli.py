@@ -17,6 +17,7 @@ import torch
 from perception.cli import main
 from perception.detector import Detector
 from perception.detector.train import train
+from perception.detector.weights import load_weights
 from perception.errors import InputError
 
 FAST = ["--img-size", "64", "--batch-size", "2", "--max-batches", "2", "--quiet"]
@@ -62,6 +63,25 @@ def test_transfer_init(tiny_dataset, tmp_path) -> None:
               quiet=True, init=str(src / "best.pt"))
     assert s["epochs_run"] == 1
     assert Detector.from_weights(src / "last.pt").config_name == "yolov3-paddy-lite"
+
+
+def test_fine_tuning_keeps_the_init_anchors(tiny_dataset, tmp_path) -> None:
+    src = tmp_path / "src"
+    train(tiny_dataset, "yolov3-paddy-lite", src, epochs=1, img_size=64, max_batches=1,
+          quiet=True, anchors="config")
+    opts = dict(epochs=1, img_size=64, max_batches=1, quiet=True, init=str(src / "best.pt"))
+    train(tiny_dataset, "yolov3-paddy-lite", tmp_path / "ft", anchors="init", **opts)
+    source = load_weights(src / "best.pt")[0].anchors
+    tuned = load_weights(tmp_path / "ft" / "best.pt")[0].anchors
+    assert torch.equal(source, tuned)
+    train(tiny_dataset, "yolov3-paddy-lite", tmp_path / "ft96", anchors="init",
+          **{**opts, "img_size": 96})  # kept, in pixels of the new input size
+    assert torch.allclose(load_weights(tmp_path / "ft96" / "best.pt")[0].anchors_for(64), source)
+    with pytest.raises(InputError, match="scales"):  # a 3-scale model's anchors
+        train(tiny_dataset, "yolov3-lite", tmp_path / "bad", anchors="init", **opts)
+    with pytest.raises(InputError, match="needs --init"):
+        train(tiny_dataset, "yolov3-paddy-lite", tmp_path / "none", epochs=1, img_size=64,
+              anchors="init", quiet=True)
 
 
 @pytest.mark.slow
