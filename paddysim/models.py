@@ -194,7 +194,9 @@ def _card_encoder(data: Path, out: Path, log: dict) -> None:
         "",
         "Remake: `make models`.", "",
     ]
-    (out / "encoder.md").write_text("\n".join(lines))
+    appendix = data / "encoder-appendix.md"  # the tracking comparison, when it was measured
+    text = "\n".join(lines) + (appendix.read_text() if appendix.exists() else "")
+    (out / "encoder.md").write_text(text)
 
 
 def main(argv: list[str] | None = None) -> int:

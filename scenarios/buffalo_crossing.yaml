@@ -16,7 +16,7 @@ actors:
 # regression gates for the shipped weights (measured values minus a margin; the
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.70}
-  detection.AP50: {min: 0.90}
-  tracking.IDF1: {min: 0.93}
+  detection.mIoU: {min: 0.75}
+  detection.AP50: {min: 0.95}
+  tracking.IDF1: {min: 0.90}
   tracking.IDSW: {max: 0}

@@ -14,9 +14,11 @@ actors:
       - walk_to: [11.0, 5.0]
         speed: 0.9
       - pause: 2.0
-# regression gates for the shipped weights (measured values minus a margin; the
-# issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
+# regression gates for the shipped weights (measured values minus a margin): the
+# issue-6 goals IDSW 0 and IDF1 >= 0.95 are met and gated; HOTA >= 0.80 is not yet
+# (0.667 measured: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.50}
-  tracking.IDF1: {min: 0.65}
-  tracking.IDSW: {max: 3}
+  detection.mIoU: {min: 0.65}
+  tracking.IDF1: {min: 0.95}
+  tracking.IDSW: {max: 0}
+  tracking.HOTA: {min: 0.62}

@@ -15,6 +15,6 @@ actors:
 # regression gates for the shipped weights (measured values minus a margin; the
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.55}
-  tracking.IDF1: {min: 0.40}
-  tracking.IDSW: {max: 8}
+  detection.mIoU: {min: 0.70}
+  tracking.IDF1: {min: 0.68}
+  tracking.IDSW: {max: 3}

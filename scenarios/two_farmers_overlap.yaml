@@ -23,6 +23,6 @@ actors:
 # regression gates for the shipped weights (measured values minus a margin; the
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.48}
-  tracking.IDF1: {min: 0.32}
-  tracking.IDSW: {max: 24}
+  detection.mIoU: {min: 0.60}
+  tracking.IDF1: {min: 0.75}
+  tracking.IDSW: {max: 12}
