@@ -16,7 +16,7 @@ actors:
       - pause: 2.0
 # regression gates for the shipped weights (measured values minus a margin): the
 # issue-6 goals IDSW 0 and IDF1 >= 0.95 are met and gated; HOTA >= 0.80 is not yet
-# (0.667 measured: see assets/models/*.md)
+# (0.664 measured: see assets/models/*.md)
 expect:
   detection.mIoU: {min: 0.65}
   tracking.IDF1: {min: 0.95}
