@@ -12,8 +12,8 @@ PyBullet offers no switch for it: ``getCameraImage(shadow=...)`` does not reach 
 renderer, and the pass is governed by a file-local global of the plugin's instancing
 renderer, ``bool useShadowMap = true`` ("todo: make this configurable"). This module
 finds that byte through the plugin file's ELF symbol table and the process's memory map
-and clears it. Every check must pass (one symbol of that name, one byte, value 1, the
-plugin mapped in this process); otherwise nothing is written and the pass stays on.
+and clears it. Every check must pass (one symbol of that name, one byte, value 0 or 1,
+the plugin mapped in this process); otherwise nothing is written and the pass stays on.
 """
 
 from __future__ import annotations

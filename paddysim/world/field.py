@@ -90,8 +90,8 @@ class Field:
         self._centres = self._origins + np.array(sizes, float).reshape(-1, 2) / 2
         top = cfg.seedling_height[1]
         self._sphere_centres = np.column_stack([self._centres, np.full(len(origins), top / 2)])
-        # blades lean out of their tile by up to 0.45 of their height (seedlings.py)
-        half = np.array(sizes, float).reshape(-1, 2) / 2 + 0.45 * top
+        # blade tips lean out of their tile
+        half = np.array(sizes, float).reshape(-1, 2) / 2 + seedlings.MAX_LEAN * top
         self._radius = np.sqrt((half ** 2).sum(axis=1) + (top / 2 + 0.02) ** 2)
         self._proto = np.array(kinds, int)
         self._level = np.zeros(len(origins), int)  # LEVELS: 0 absent ... 3 detailed

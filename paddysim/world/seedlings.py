@@ -16,6 +16,7 @@ from paddysim.world.meshes import Mesh
 
 ROW_SPACING = 0.30  # m between rows
 HILL_SPACING = 0.15  # m between hills along a row
+MAX_LEAN = 0.45  # a blade's tip leans sideways by up to this fraction of its height
 
 
 def tile_mesh(rng: np.random.Generator, tile: tuple[float, float], height: tuple[float, float],
@@ -35,7 +36,7 @@ def tile_mesh(rng: np.random.Generator, tile: tuple[float, float], height: tuple
     h = rng.uniform(*height, n)
     az = rng.uniform(0, np.pi, n) if blades == 1 else \
         (np.tile(np.arange(blades) * np.pi / blades, len(base)) + rng.uniform(0, 0.6, n))
-    lean = rng.uniform(-0.45, 0.45, n)
+    lean = rng.uniform(-MAX_LEAN, MAX_LEAN, n)
     half_w = 0.018 + 0.01 * rng.random(n)
     dx, dy = np.cos(az), np.sin(az)
     tip = np.stack([roots[:, 0] + lean * h * dy, roots[:, 1] - lean * h * dx, h], axis=1)

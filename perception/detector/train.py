@@ -37,9 +37,20 @@ from perception.detector.weights import (
 from perception.errors import InputError
 
 
-def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str, seed: int) -> torch.Tensor:
-    """``(S, 3, 2)`` anchors px at ``size``: k-means over the training labels or the config's."""
+def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str | None, seed: int,
+                    source: YOLOv3 | None = None, source_path: str | None = None) -> torch.Tensor:
+    """``(S, 3, 2)`` anchors px at ``size``: k-means over the training labels, the config's,
+    or those of ``source`` (the ``--init`` model, rescaled; the default when it has as many
+    scales)."""
     k = 3 * model_cfg.num_scales
+    fits = source is not None and source.anchors.shape[0] == model_cfg.num_scales
+    if mode == "init" and source is None:
+        raise InputError("--anchors init: needs --init, the weights file to take them from.")
+    if mode == "init" and not fits:
+        raise InputError(f"{source_path}: its anchors cover {source.anchors.shape[0]} scales; "
+                         f"config {model_cfg.name!r} predicts at {model_cfg.num_scales}.")
+    if mode == "init" or (mode is None and fits):
+        return source.anchors_for(size).detach().clone()
     config_anchors = torch.tensor(model_cfg.anchors, dtype=torch.float32) * (size / model_cfg.input_size)
     if mode == "config":
         return config_anchors
@@ -50,9 +61,8 @@ def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str, seed:
     return torch.from_numpy(split_by_scale(centres, model_cfg.num_scales))
 
 
-def _transfer(model: YOLOv3, init: str) -> int:
-    """Copy every tensor of ``init`` whose name and shape match; returns how many."""
-    source, _ = load_weights(init)
+def _transfer(model: YOLOv3, source: YOLOv3) -> int:
+    """Copy every tensor of ``source`` whose name and shape match; returns how many."""
     own = model.state_dict()
     # anchors are not weights: --anchors chooses them (and rescales the init's to this size)
     matched = {k: v for k, v in source.state_dict().items()
@@ -154,21 +164,11 @@ def train(
         model = YOLOv3(cfg, state["model"]["anchors"], size)
         model.load_state_dict(state["model"]["state_dict"])
     else:
-        if anchors == "init" and not init:
-            raise InputError("--anchors init: needs --init, the weights file to take them from.")
-        init_anchors = load_weights(init)[0].anchors_for(size).detach().clone() if init else None
-        fits = init_anchors is not None and init_anchors.shape[0] == cfg.num_scales
-        if anchors == "init" and not fits:
-            raise InputError(f"{init}: its anchors cover {init_anchors.shape[0]} scales; config "
-                             f"{cfg.name!r} predicts at {cfg.num_scales}.")
-        if anchors == "init" or (anchors is None and fits):
-            chosen = init_anchors
-        else:
-            chosen = _choose_anchors(cfg, train_s, spec.names, size, anchors or "kmeans",
-                                     spec.seed)
-        model = build_model(cfg, chosen, size)
-        if init:
-            n = _transfer(model, init)
+        source = load_weights(init)[0] if init else None
+        model = build_model(cfg, _choose_anchors(cfg, train_s, spec.names, size, anchors,
+                                                 spec.seed, source, init), size)
+        if source is not None:
+            n = _transfer(model, source)
             if not quiet:
                 print(f"init: copied {n} tensors from {init}", file=sys.stderr)
     optimizer = torch.optim.Adam(model.parameters(), lr=lr)
