@@ -29,7 +29,7 @@ def default_config() -> dict:
     """Every perception setting with its default."""
     return {
         "detector": {"kind": "yolo", "weights": None, "conf_threshold": 0.3, "nms_iou": 0.45,
-                     "threads": 2},
+                     "threads": 2, "precision": "fp32"},
         "oracle": {f.name: f.default for f in fields(OracleConfig)},
         "encoder": {"kind": "auto", "weights": None, "threads": 1},
         "tracker": {"kind": "deepsort", "min_confidence": 0.3, "max_cosine_distance": 0.2,
@@ -80,14 +80,16 @@ class PerceptionPipeline:
         detect = None
         if self.kind == "yolo":
             from perception.detector import Detector
+            from perception.detector.detector import check_precision
 
             weights = Path(det["weights"]) if det["weights"] else DEFAULT_WEIGHTS
             if not weights.is_file():
                 raise InputError(f"{weights}: no detector weights there; give --weights FILE, "
                                  "run `make models`, or use --detector oracle")
+            precision = check_precision(str(det["precision"]), "detector.precision")
             detector = Detector.from_weights(weights, threads=det["threads"],
                                              conf_threshold=det["conf_threshold"],
-                                             nms_iou=det["nms_iou"])
+                                             nms_iou=det["nms_iou"], precision=precision)
             detect = detector.detect
         elif self.kind == "oracle":
             self.oracle = OracleDetector(OracleConfig(**config["oracle"]),

@@ -32,6 +32,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="deep SORT's detection confidence filter")
     p.add_argument("--max-frames", type=int, default=None)
     p.add_argument("--threads", type=int, default=2, help="torch threads for the detector")
+    p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
+                   help="the detector's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
     p.set_defaults(func=main)
 
 
@@ -55,14 +57,16 @@ def open_source(source: str) -> cv2.VideoCapture:
 
 def build_stack(args: argparse.Namespace):
     from perception.detector import Detector
+    from perception.detector.detector import check_precision
     from perception.stack import PerceptionStack
     from perception.tracking import HistogramEncoder, Tracker, TrackerConfig
 
     weights = Path(args.weights) if args.weights else assets.DETECTOR_WEIGHTS
     if not weights.is_file():
         raise InputError(f"{weights}: no detector weights there (give --weights FILE)")
+    precision = check_precision(getattr(args, "precision", "fp32"), "--precision")
     detector = Detector.from_weights(weights, threads=args.threads,
-                                     conf_threshold=args.conf_threshold)
+                                     conf_threshold=args.conf_threshold, precision=precision)
     enc_path = Path(args.encoder_weights) if args.encoder_weights else assets.ENCODER_WEIGHTS
     if enc_path.is_file():
         from perception.tracking import AppearanceEncoder

@@ -6,7 +6,13 @@ grid sides), ``gflops`` (2 × conv multiply-accumulates / 1e9 for one frame) and
 ``size × size`` frame, BatchNorm fused and channels-last as :class:`Detector` runs it, with
 torch's threads set explicitly. The improved and standard models of equal width are timed
 in alternation so that drift in machine load hits both alike; ``ratio_improved_over_standard``
-is standard ms / improved ms (> 1: the paper's model is faster).
+is standard ms / improved ms (> 1: the paper's model is faster). ``ratio_rounds`` gives the
+quartiles of the per-round ratios (one round = one improved and one standard frame back to
+back), so that a reader sees how much of a difference is noise, and
+``gflops_ratio_improved_over_standard`` is the ceiling that convolution work sets: both
+models share the backbone, so the ratio of wall times lands near the ratio of FLOPs.
+Where the CPU has native bfloat16 (AMX / AVX512-BF16), ``bf16`` repeats the timing with the
+network in bfloat16, as ``Detector(precision="bf16")`` runs it.
 """
 
 from __future__ import annotations
@@ -21,32 +27,34 @@ import torch
 
 from perception.detector.configs import CONFIGS
 from perception.detector.decode import decode
-from perception.detector.detector import Detector
+from perception.detector.detector import Detector, bf16_supported
 from perception.detector.flops import gflops
 from perception.detector.model import YOLOv3, build_model
 from perception.fileio import write_text_atomic
 
 PAIRS = {"full": ("yolov3-paddy", "yolov3"), "lite": ("yolov3-paddy-lite", "yolov3-lite")}
-DEFAULT_REPEATS = {"full": 7, "lite": 40}
+DEFAULT_REPEATS = {"full": 15, "lite": 40}
 THREADS = 2
 WARMUP = 3
 
 
-def _runner(model: YOLOv3, size: int):
+def _runner(model: YOLOv3, size: int, bf16: bool = False):
     """A zero-argument callable doing one frame's forward + decode, as Detector does."""
-    fused = model.eval().fuse().to(memory_format=torch.channels_last)
-    x = torch.rand(1, 3, size, size).contiguous(memory_format=torch.channels_last)
-    anchors = fused.anchors_for(size)
+    dtype = torch.bfloat16 if bf16 else torch.float32
+    anchors = model.anchors_for(size)
+    fused = model.eval().fuse().to(memory_format=torch.channels_last, dtype=dtype)
+    x = torch.rand(1, 3, size, size).to(dtype).contiguous(memory_format=torch.channels_last)
 
     def run() -> None:
         with torch.inference_mode():
-            decode(fused(x), anchors, fused.strides, fused.num_classes)
+            maps = [m.float() for m in fused(x)]
+            decode(maps, anchors, fused.strides, fused.num_classes)
 
     return run
 
 
-def _time_pair(runs: list, repeats: int) -> list[float]:
-    """Median ms of each callable, timed in alternation after a warm-up."""
+def _time_rounds(runs: list, repeats: int) -> list[list[float]]:
+    """ms samples of each callable, timed in alternation (one round = each once) after a warm-up."""
     for run in runs:
         for _ in range(WARMUP):
             run()
@@ -56,7 +64,33 @@ def _time_pair(runs: list, repeats: int) -> list[float]:
             t0 = time.perf_counter()
             run()
             samples[i].append((time.perf_counter() - t0) * 1000.0)
-    return [statistics.median(s) for s in samples]
+    return samples
+
+
+def _time_pair(runs: list, repeats: int) -> list[float]:
+    """Median ms of each callable, timed in alternation after a warm-up."""
+    return [statistics.median(s) for s in _time_rounds(runs, repeats)]
+
+
+def _quartiles(values: list[float]) -> dict[str, float]:
+    """25th, 50th and 75th percentiles, rounded to 3 decimals."""
+    q = np.percentile(np.asarray(values), [25, 50, 75])
+    return {"p25": round(float(q[0]), 3), "median": round(float(q[1]), 3),
+            "p75": round(float(q[2]), 3), "rounds": len(values)}
+
+
+def _time_widths(size: int, repeats: int | None, bf16: bool) -> tuple[dict, dict, dict]:
+    """ms per config, ratio of medians and per-round ratio quartiles for both widths."""
+    ms_by_config: dict[str, float] = {}
+    ratios, rounds = {}, {}
+    for width, (improved, standard) in PAIRS.items():
+        n = repeats or DEFAULT_REPEATS[width]
+        runs = [_runner(build_model(c, input_size=size), size, bf16) for c in (improved, standard)]
+        imp, std = _time_rounds(runs, n)
+        ms_by_config[improved], ms_by_config[standard] = statistics.median(imp), statistics.median(std)
+        ratios[width] = round(ms_by_config[standard] / ms_by_config[improved], 3)
+        rounds[width] = _quartiles([s / i for i, s in zip(imp, std, strict=True)])
+    return ms_by_config, ratios, rounds
 
 
 def benchmark(size: int = 416, repeats: int | None = None, threads: int = THREADS) -> dict:
@@ -72,24 +106,33 @@ def benchmark(size: int = 416, repeats: int | None = None, threads: int = THREAD
             "residual_blocks": model.residual_blocks(), "grids": model.grids(size),
             "gflops": round(gflops(model, size), 3),
         }
-    ratios = {}
-    for width, (improved, standard) in PAIRS.items():
-        n = repeats or DEFAULT_REPEATS[width]
-        ms = _time_pair([_runner(build_model(c, input_size=size), size) for c in (improved, standard)], n)
-        for c, m in zip((improved, standard), ms, strict=True):
-            configs[c]["ms_per_frame"] = round(m, 2)
-            configs[c]["fps"] = round(1000.0 / m, 1)
-        ratios[width] = round(ms[1] / ms[0], 3)
+    ms_by_config, ratios, rounds = _time_widths(size, repeats, bf16=False)
+    for c, m in ms_by_config.items():
+        configs[c]["ms_per_frame"] = round(m, 2)
+        configs[c]["fps"] = round(1000.0 / m, 1)
+    flop_ratios = {w: round(configs[s]["gflops"] / configs[i]["gflops"], 3) for w, (i, s) in PAIRS.items()}
+    bf16 = None
+    if bf16_supported():
+        bf16_ms, bf16_ratios, bf16_rounds = _time_widths(size, repeats, bf16=True)
+        bf16 = {"ms_per_frame": {c: round(m, 2) for c, m in bf16_ms.items()},
+                "ratio_improved_over_standard": bf16_ratios, "ratio_rounds": bf16_rounds}
     # end to end (letterbox a 640×480 frame, network, decode, threshold, NMS) for the default
     det = Detector(build_model("yolov3-paddy-lite", input_size=size))
     frame = np.random.default_rng(0).integers(0, 255, (480, 640, 3), dtype=np.uint8)
     e2e = _time_pair([lambda: det.detect(frame)], repeats or DEFAULT_REPEATS["lite"])[0]
+    if bf16 is not None:
+        det16 = Detector(build_model("yolov3-paddy-lite", input_size=size), precision="bf16")
+        bf16["e2e_ms_per_frame_640x480"] = {"yolov3-paddy-lite": round(
+            _time_pair([lambda: det16.detect(frame)], repeats or DEFAULT_REPEATS["lite"])[0], 2)}
     lite_ms = configs["yolov3-paddy-lite"]["ms_per_frame"]
     return {
         "size": size, "threads": threads, "device": "cpu",
         "timing": "median ms of network + decode, batch 1, BN fused, channels-last, inference_mode",
         "configs": configs,
         "ratio_improved_over_standard": ratios,
+        "ratio_rounds": rounds,
+        "gflops_ratio_improved_over_standard": flop_ratios,
+        "bf16": bf16,
         "e2e_ms_per_frame_640x480": {"yolov3-paddy-lite": round(e2e, 2)},
         "goals": {"ratio_full_ge_1.30": ratios["full"] >= 1.30, "ratio_lite_ge_1.30": ratios["lite"] >= 1.30,
                   "lite_fps_ge_30": lite_ms <= 1000.0 / 30.0},

@@ -3,6 +3,12 @@
 ``Detector(images)`` takes RGB uint8 ``(H, W, 3)`` arrays of any size and returns, per
 image, a float32 ``(N, 6)`` array ``x1, y1, x2, y2, score, class`` in original-image pixels
 (score = objectness × class probability, class 0 = person, 1 = water_buffalo).
+
+``precision="bf16"`` runs the network in bfloat16 (weights and activations; boxes are
+decoded in float32). On a CPU with native bfloat16 (AVX512-BF16 / AMX, which oneDNN uses)
+that makes the full-width models about 3× and the lite one about 1.5× faster, at a relative
+error of a few 1e-3 on the raw maps; without native support it is refused, since emulated
+bfloat16 is slower than float32.
 """
 
 from __future__ import annotations
@@ -20,6 +26,28 @@ from perception.detector.letterbox import letterbox, to_tensor_batch, unletterbo
 from perception.detector.model import YOLOv3
 from perception.detector.nms import batched_nms
 from perception.detector.weights import load_weights
+from perception.errors import InputError
+
+PRECISIONS = ("fp32", "bf16")
+
+
+def bf16_supported() -> bool:
+    """Whether oneDNN runs bfloat16 natively on this CPU (AVX512-BF16 or AMX)."""
+    try:
+        return bool(torch.backends.mkldnn.is_available()
+                    and torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return False
+
+
+def check_precision(precision: str, where: str = "precision") -> str:
+    """``precision`` if it is usable here, else an :class:`InputError` naming ``where``."""
+    if precision not in PRECISIONS:
+        raise InputError(f"{where}: {precision!r} is not one of {', '.join(PRECISIONS)}.")
+    if precision == "bf16" and not bf16_supported():
+        raise InputError(f"{where}: 'bf16' needs a CPU with native bfloat16 (AVX512-BF16 or "
+                         "AMX), which this one lacks; use fp32.")
+    return precision
 
 
 class Detector:
@@ -32,6 +60,7 @@ class Detector:
         conf_threshold: minimum score kept (0–1).
         nms_iou: IoU above which a lower-scoring box of the same class is dropped.
         max_detections: cap on boxes returned per image.
+        precision: ``fp32`` or ``bf16`` (the network's arithmetic; see the module docstring).
     """
 
     def __init__(
@@ -44,7 +73,9 @@ class Detector:
         nms_iou: float = 0.45,
         max_detections: int = 300,
         fuse: bool = True,
+        precision: str = "fp32",
     ) -> None:
+        self.precision = check_precision(precision)
         if threads is not None:
             torch.set_num_threads(int(threads))
         self.input_size = int(input_size or model.input_size)
@@ -55,10 +86,13 @@ class Detector:
         self.conf_threshold = float(conf_threshold)
         self.nms_iou = float(nms_iou)
         self.max_detections = int(max_detections)
-        # BN folded into convs, on a copy so that the caller's model stays trainable
-        model = copy.deepcopy(model).eval().fuse() if fuse else model.eval()
-        self.model = model.to(memory_format=torch.channels_last)
+        # BN folding and bf16 work on a copy, so that the caller's model stays trainable
+        if fuse or self.precision != "fp32":
+            model = copy.deepcopy(model)
+        model = model.eval().fuse() if fuse else model.eval()
         self._anchors = model.anchors_for(self.input_size)
+        self._dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
+        self.model = model.to(memory_format=torch.channels_last, dtype=self._dtype)
 
     @classmethod
     def from_weights(
@@ -81,7 +115,8 @@ class Detector:
     def raw(self, batch: torch.Tensor) -> torch.Tensor:
         """``(B, 3, S, S)`` float in [0, 1] → decoded ``(B, N, 5 + C)`` in input pixels."""
         with torch.inference_mode():
-            maps = self.model(batch.contiguous(memory_format=torch.channels_last))
+            x = batch.to(self._dtype).contiguous(memory_format=torch.channels_last)
+            maps = [m.float() for m in self.model(x)]
             return decode(maps, self._anchors, self.model.strides, self.model.num_classes)
 
     def __call__(self, images: Sequence[np.ndarray]) -> list[np.ndarray]:

@@ -79,7 +79,7 @@ def time_per_image(detector, data_dir: str, images: int = 60, conf_threshold: fl
 def evaluate(detector, data_dir: str, max_images: int | None = None) -> dict:
     arrays, times = collect(detector, data_dir, max_images)
     ms = time_per_image(detector, data_dir)
-    return {"config": detector.config_name, "images": len(times),
+    return {"config": detector.config_name, "precision": detector.precision, "images": len(times),
             "ms_per_image": round(ms, 2), "fps": round(1000 / ms, 2),
             **score(arrays, tuple(detector.class_names))}
 
@@ -93,17 +93,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--conf-threshold", type=float, default=0.05,
                    help="low, so that AP sees the whole precision-recall curve")
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
+                   help="the network's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
     p.add_argument("--json", dest="json_out", default=None)
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
     from perception.detector import Detector
+    from perception.detector.detector import check_precision
 
     results = []
     for path in args.weights:
-        det = Detector.from_weights(path, threads=args.threads,
-                                    conf_threshold=args.conf_threshold)
+        det = Detector.from_weights(path, threads=args.threads, conf_threshold=args.conf_threshold,
+                                    precision=check_precision(args.precision, "--precision"))
         results.append({"weights": path, **evaluate(det, args.data, args.max_images)})
     print(f"{'config':<20} {'mIoU':>6} {'matched':>8} {'AP50':>6} {'AP50 pers':>9} "
           f"{'AP50 buff':>9} {'FPS':>7}")

@@ -126,6 +126,10 @@ def test_pipeline_rejects_unknown_settings():
     config["detector"]["weights"] = "/does/not/exist.pt"
     with pytest.raises(InputError, match="exist.pt"):
         pipeline.build(config, 0)
+    config = pipeline.default_config()
+    config["detector"]["precision"] = "fp16"
+    with pytest.raises(InputError, match="detector.precision: 'fp16'"):
+        pipeline.build(config, 0)
 
 
 def test_track_video_on_simulated_footage_scores_against_gt(tmp_path):
@@ -164,3 +168,32 @@ def test_overlapped_perception_gives_the_same_outputs_as_inline(tmp_path):
         assert (tmp_path / "inline" / name).read_bytes() == (tmp_path / "over" / name).read_bytes()
     assert a["tracking"] == b["tracking"] and b["timing"]["overlapped"] is True
     assert b["timing"]["detect_ms"] >= 0.0
+
+
+@pytest.mark.slow
+def test_bf16_detector_finds_the_same_farmer(tmp_path):
+    """The shipped detector in bfloat16 on rendered frames: the boxes of float32, nearly."""
+    from perception.detector.detector import bf16_supported
+    from perception.metrics.iou import box_iou_xywh
+
+    if not bf16_supported():
+        pytest.skip("this CPU has no native bfloat16")
+    scenario = load_scenario("crossing_farmer")
+    rows = {}
+    for precision in ("fp32", "bf16"):
+        config = pipeline.default_config()
+        config["detector"]["precision"] = precision
+        config["tracker"]["kind"] = "none"
+        out = tmp_path / precision
+        runner.run(scenario, out, runner.RunOptions(frames=40, video=False, progress=False,
+                                                    plots=False), pipeline.build(config, 0))
+        rows[precision] = np.loadtxt(out / "det.txt", delimiter=",", ndmin=2)
+    a, b = rows["fp32"], rows["bf16"]
+    assert len(a) >= 30  # the farmer is in view: the test compares real detections
+    assert abs(len(a) - len(b)) <= 2  # a box at the threshold may flip
+    matched = []
+    for frame in np.unique(a[:, 0]):
+        fa, fb = a[a[:, 0] == frame, 2:6], b[b[:, 0] == frame, 2:6]
+        if len(fa) and len(fb):
+            matched.extend(box_iou_xywh(fa, fb).max(axis=1))
+    assert len(matched) >= 30 and np.median(matched) > 0.97 and min(matched) > 0.8

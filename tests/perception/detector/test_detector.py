@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from perception.detector import Detector, build_model
+from perception.detector.detector import bf16_supported
 from perception.detector.letterbox import letterbox, letterbox_boxes, unletterbox_boxes
 from perception.detector.weights import load_weights, save_weights
 from perception.errors import InputError
@@ -104,3 +105,29 @@ def test_pickled_code_is_refused(tmp_path) -> None:
     path = tmp_path / "evil.pt"
     torch.save({"format": "perception.detector.weights", "x": Evil()}, path)
     _expect_input_error(path)
+
+
+def test_unknown_precision_is_a_clear_error() -> None:
+    with pytest.raises(InputError, match="precision: 'fp16' is not one of fp32, bf16"):
+        Detector(_model_with_stats(), precision="fp16")
+
+
+@pytest.mark.skipif(not bf16_supported(), reason="this CPU has no native bfloat16")
+def test_bf16_matches_fp32_and_leaves_the_model_alone() -> None:
+    model = _model_with_stats()
+    fp32 = Detector(model, conf_threshold=0.0)
+    bf16 = Detector(model, conf_threshold=0.0, precision="bf16")
+    assert next(model.parameters()).dtype == torch.float32  # the caller's model is untouched
+    x = torch.rand(2, 3, 128, 128)
+    a, b = fp32.raw(x), bf16.raw(x)
+    assert b.dtype == torch.float32
+    # boxes in input pixels and probabilities: bf16 keeps 8 bits of mantissa, so a few 1e-3
+    # relative error survives the network; a wrong layer or cast would be off by far more
+    assert (a[..., :4] - b[..., :4]).abs().max() < 0.02 * 128
+    assert (a[..., 4:] - b[..., 4:]).abs().max() < 0.03
+
+
+@pytest.mark.skipif(bf16_supported(), reason="this CPU has native bfloat16")
+def test_bf16_is_refused_without_native_support() -> None:
+    with pytest.raises(InputError, match="native bfloat16"):
+        Detector(_model_with_stats(), precision="bf16")
