@@ -23,6 +23,7 @@ from tqdm import tqdm
 from perception.detector.anchors import kmeans_anchors, split_by_scale
 from perception.detector.configs import get_config
 from perception.detector.datasets import letterboxed_sizes, read_dataset, split_samples
+from perception.detector.detector import check_precision
 from perception.detector.history import plot_losses, write_csv
 from perception.detector.loss import yolo_loss
 from perception.detector.model import YOLOv3, build_model
@@ -71,8 +72,13 @@ def _transfer(model: YOLOv3, source: YOLOv3) -> int:
     return len(matched)
 
 
-def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool) -> dict[str, float]:
-    """One pass; trains when ``optimizer`` is given. Returns batch-averaged loss parts."""
+def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
+               bf16: bool = False) -> dict[str, float]:
+    """One pass; trains when ``optimizer`` is given. Returns batch-averaged loss parts.
+
+    ``bf16``: the network's forward (and so its backward) under bfloat16 autocast; the maps
+    are cast back to float32 for the loss, and the weights and Adam's state stay float32.
+    """
     training = optimizer is not None
     model.train(training)
     totals: dict[str, float] = {}
@@ -83,7 +89,9 @@ def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool) ->
         for images, targets in loader:
             if n >= total:
                 break
-            maps = model(images)
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                maps = model(images)
+            maps = [m.float() for m in maps]
             loss, parts = yolo_loss(maps, targets, model.anchors_for(images.shape[-1]),
                                     model.strides, model.num_classes)
             if training:
@@ -117,6 +125,7 @@ def train(
     init: str | None = None,
     anchors: str | None = None,
     threads: int | None = 2,
+    precision: str = "fp32",
     resume: bool = True,
     quiet: bool = False,
 ) -> dict:
@@ -137,13 +146,17 @@ def train(
             ``init`` (the ``init`` file's own, rescaled to this input size, so that
             fine-tuning keeps what its boxes are relative to). Default: ``init`` when
             ``init`` is given and has as many scales, else ``kmeans``.
-        threads: torch intra-op threads. resume: continue from ``out_dir/last.pt``.
+        threads: torch intra-op threads. precision: ``fp32``, or ``bf16`` for bfloat16
+            autocast (mixed precision: float32 weights and loss), which on a CPU with native
+            bfloat16 (AVX512-BF16 / AMX) trains the lite model about 1.5–2× faster.
+        resume: continue from ``out_dir/last.pt``.
         quiet: no progress bar or per-epoch lines.
 
     Returns:
         dict with ``best_epoch``, ``best_val_loss``, ``best_val_per_scale``, ``epochs_run``,
         ``stopped_early``, ``resumed_from`` and ``paths`` (weights, checkpoint, csv, png, summary).
     """
+    bf16 = check_precision(precision, "--precision") == "bf16"
     if threads:
         torch.set_num_threads(int(threads))
     cfg = get_config(config)
@@ -191,15 +204,18 @@ def train(
                             num_workers=workers, generator=gen, drop_last=len(train_ds) > batch_size)
         vloader = DataLoader(val_ds, batch_size, collate_fn=collate, num_workers=workers)
         t0 = time.perf_counter()
-        tr = _run_epoch(model, loader, optimizer, max_batches, f"epoch {epoch}/{epochs} train", quiet)
-        va = _run_epoch(model, vloader, None, max_batches, f"epoch {epoch}/{epochs} val", quiet)
+        tr = _run_epoch(model, loader, optimizer, max_batches, f"epoch {epoch}/{epochs} train",
+                        quiet, bf16)
+        va = _run_epoch(model, vloader, None, max_batches, f"epoch {epoch}/{epochs} val", quiet,
+                        bf16)
         row = {"epoch": epoch, "lr": rec["lr"], "seconds": round(time.perf_counter() - t0, 2),
                **{f"train_{k}": v for k, v in tr.items()}, **{f"val_{k}": v for k, v in va.items()}}
         rec["history"].append(row)
         if va["loss"] < rec["best_val"]:
             rec.update(best_val=va["loss"], best_epoch=epoch, bad=0, lr_bad=0)
             save_weights(model, paths["weights"], spec.names,
-                         meta={"epoch": epoch, "val_loss": va["loss"], "img_size": size})
+                         meta={"epoch": epoch, "val_loss": va["loss"], "img_size": size,
+                               "precision": precision})
         else:
             rec["bad"] += 1
             rec["lr_bad"] += 1
@@ -214,7 +230,7 @@ def train(
         if not quiet:
             print(f"epoch {epoch}: loss {tr['loss']:.4f} val_loss {va['loss']:.4f} "
                   f"lr {row['lr']:.2e} ({row['seconds']:.0f} s)", file=sys.stderr)
-    return _write_summary(paths, rec, cfg.name, size, resumed_from, epochs)
+    return _write_summary(paths, rec, cfg.name, size, resumed_from, epochs, precision)
 
 
 def _save_checkpoint(path, model, optimizer, rec, names, config_name: str, size: int) -> None:
@@ -241,11 +257,12 @@ def _load_checkpoint(path: Path, config_name: str, size: int) -> dict | None:
     return state
 
 
-def _write_summary(paths: dict, rec: dict, config_name: str, size: int, resumed_from, epochs: int) -> dict:
+def _write_summary(paths: dict, rec: dict, config_name: str, size: int, resumed_from, epochs: int,
+                   precision: str) -> dict:
     best = next((r for r in rec["history"] if r["epoch"] == rec["best_epoch"]), {})
     per_scale = {k[len("val_"):]: v for k, v in best.items() if k.startswith("val_output_") and k.endswith("_loss")}
     summary = {
-        "config": config_name, "img_size": size, "best_epoch": rec["best_epoch"],
+        "config": config_name, "img_size": size, "precision": precision, "best_epoch": rec["best_epoch"],
         "best_val_loss": None if not np.isfinite(rec["best_val"]) else rec["best_val"],
         "best_val_per_scale": per_scale, "epochs_run": rec["epoch"], "max_epochs": epochs,
         "stopped_early": bool(rec["stopped"]), "resumed_from": resumed_from, "final_lr": rec["lr"],

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import pytest
 import torch
 
 from perception.detector import build_model
 from perception.detector.datasets import read_dataset
 from perception.detector.decode import decode
+from perception.detector.detector import bf16_supported
 from perception.detector.loss import yolo_loss
+from perception.detector.train import train
 from perception.detector.train_data import DetectionDataset, collate
+from perception.detector.weights import load_weights
+from perception.errors import InputError
 
 
 def test_loss_near_zero_on_own_predictions() -> None:
@@ -72,3 +77,37 @@ def test_loss_falls_when_overfitting_8_images(tiny_dataset) -> None:
         opt.step()
         losses.append(float(loss.detach()))
     assert min(losses[-5:]) < 0.5 * losses[0], losses
+
+
+@pytest.mark.skipif(not bf16_supported(), reason="this CPU has no native bfloat16")
+def test_loss_falls_when_overfitting_8_images_under_bf16_autocast(tiny_dataset, tmp_path) -> None:
+    """The trainer's mixed precision: bf16 forward, float32 loss, weights and Adam state."""
+    torch.manual_seed(0)
+    spec = read_dataset(tiny_dataset)
+    ds = DetectionDataset(list(spec.samples), spec.names, 128)
+    images, targets = collate([ds[i] for i in range(8)])
+    model = build_model("yolov3-paddy-lite", input_size=128).train()
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+    losses = []
+    for _ in range(40):
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            maps = model(images)
+        loss, _ = yolo_loss([m.float() for m in maps], targets, model.anchors_for(128),
+                            model.strides, 2)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(float(loss.detach()))
+    assert min(losses[-5:]) < 0.5 * losses[0], losses
+    # and through train(): float32 weights come out, and the summary says how they were made
+    summary = train(tiny_dataset, "yolov3-paddy-lite", tmp_path / "bf16", epochs=1,
+                    batch_size=4, img_size=128, precision="bf16", quiet=True)
+    assert summary["precision"] == "bf16" and summary["epochs_run"] == 1
+    trained, _ = load_weights(summary["paths"]["weights"])
+    assert next(trained.parameters()).dtype == torch.float32
+
+
+def test_unknown_training_precision_is_refused_before_writing(tiny_dataset, tmp_path) -> None:
+    with pytest.raises(InputError, match="--precision: 'fp8'"):
+        train(tiny_dataset, "yolov3-paddy-lite", tmp_path / "x", precision="fp8", quiet=True)
+    assert not (tmp_path / "x").exists()
