@@ -28,6 +28,18 @@ MORE_EPOCHS = 16  # the improved model trains on from epoch 8 to here
 # ... then is fine-tuned on a second, larger dataset (its validation loss had levelled off
 # on the first): this is the shipped yolov3-paddy-lite
 FINETUNE_IMAGES, FINETUNE_SEED, FINETUNE_EPOCHS = 4800, 2, 14
+# ... whose validation loss was still falling at its last epoch: it trains on from its best
+# epoch at the learning rate it had reached, in bfloat16 where the CPU has it (1.7x faster)
+POLISH_EPOCHS, POLISH_LR = 14, "2.5e-4"
+# ... and, as it then over-fitted (training loss falling, validation loss not), on a third
+# dataset of new scenes: this is the shipped yolov3-paddy-lite
+THIRD_IMAGES, THIRD_SEED = 4800, 3
+
+
+def _precision() -> str:
+    from perception.detector.detector import bf16_supported
+
+    return "bf16" if bf16_supported() else "fp32"
 
 
 def steps(data: Path) -> dict[str, list[str]]:
@@ -63,13 +75,28 @@ def steps(data: Path) -> dict[str, list[str]]:
                          "--epochs", str(FINETUNE_EPOCHS), "--batch-size", str(BATCH),
                          "--img-size", str(IMG), "--init",
                          str(data / "yolov3-paddy-lite" / "best.pt"), "--quiet"],
+        "paddy-lite-c": [pc, "train", "--data", str(data / "train-b"), "--config",
+                         "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite-c"),
+                         "--epochs", str(POLISH_EPOCHS), "--batch-size", str(BATCH),
+                         "--img-size", str(IMG), "--lr", POLISH_LR, "--init",
+                         str(data / "yolov3-paddy-lite-b" / "best.pt"), "--precision",
+                         _precision(), "--quiet"],
+        "data-c": [pd, "dataset", "--images", str(THIRD_IMAGES), "--out",
+                   str(data / "train-c"), "--seed", str(THIRD_SEED), "--workers", "2",
+                   "--frames-per-episode", "12", "--quiet"],
+        "paddy-lite-d": [pc, "train", "--data", str(data / "train-c"), "--config",
+                         "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite-d"),
+                         "--epochs", str(POLISH_EPOCHS), "--batch-size", str(BATCH),
+                         "--img-size", str(IMG), "--lr", POLISH_LR, "--init",
+                         str(data / "yolov3-paddy-lite-c" / "best.pt"), "--precision",
+                         _precision(), "--quiet"],
         "encoder": [pc, "train-encoder", "--crops", str(data / "train" / "crops"), "--out",
                     str(data / "encoder"), "--epochs", "15", "--threads", "1", "--quiet"],
         "table3": [pc, "evaluate", "--weights", str(data / "yolov3-lite" / "best.pt"),
                    "--weights", str(data / "yolov3-paddy-lite-e8" / "best.pt"), "--data",
                    str(data / "heldout"), "--json", str(data / "table3.json")],
         "heldout-eval": [pc, "evaluate", "--weights",
-                         str(data / "yolov3-paddy-lite-b" / "best.pt"),
+                         str(data / "yolov3-paddy-lite-d" / "best.pt"),
                          "--data", str(data / "heldout"), "--json",
                          str(data / "heldout-eval.json")],
     }
@@ -101,8 +128,9 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
     from perception.detector.weights import read_weights_file
 
     stages = [data / name]  # training folders, in order; the last one's best.pt ships
-    if name == "yolov3-paddy-lite" and (data / f"{name}-b" / "summary.json").exists():
-        stages.append(data / f"{name}-b")
+    for suffix in ("-b", "-c", "-d"):
+        if name == "yolov3-paddy-lite" and (data / f"{name}{suffix}" / "summary.json").exists():
+            stages.append(data / f"{name}{suffix}")
     train_dir = stages[-1]
     summary = json.loads((train_dir / "summary.json").read_text())
     weights = read_weights_file(train_dir / "best.pt")
@@ -125,6 +153,8 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
             rows += list(csv.DictReader(fh))
     train_min = sum(float(r["seconds"]) for r in rows) / 60
     fine_tuned = len(stages) > 1 and "paddy-lite-b" in log
+    polished = len(stages) > 2 and "paddy-lite-c" in log
+    third = len(stages) > 3 and "paddy-lite-d" in log
     lines = [
         f"# Model card: `{name}.pt`", "",
         f"- **Network**: `{name}` ({'improved, 2 scales (13, 26)' if 'paddy' in name else 'standard, 3 scales (13, 26, 52)'}), input {summary['img_size']} px, classes person, water_buffalo.",
@@ -135,13 +165,21 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
           and "paddy-lite-more" in log else []),
         *([f"- **Fine-tuned** from that run's best epoch on a second, larger dataset "
            f"(`{log['data-b']['command']}`, seed {FINETUNE_SEED}; the first run's validation "
-           f"loss had levelled off): `{log['paddy-lite-b']['command']}`. This is the shipped "
-           "file; it keeps the first run's anchors."] if fine_tuned else []),
+           f"loss had levelled off): `{log['paddy-lite-b']['command']}`. It keeps the first "
+           "run's anchors."] if fine_tuned else []),
+        *([f"- **Trained on** from that fine-tuning's best epoch (its validation loss was "
+           f"still falling when its {FINETUNE_EPOCHS} epochs ran out), at the learning rate "
+           f"it had reached: `{log['paddy-lite-c']['command']}`."] if polished else []),
+        *([f"- **Fine-tuned** again from that run's best epoch, on a third dataset of new "
+           f"scenes (`{log['data-c']['command']}`, seed {THIRD_SEED}; the previous stage "
+           f"over-fitted: its training loss kept falling, its validation loss did not): "
+           f"`{log['paddy-lite-d']['command']}`. This is the shipped file."] if third else []),
         f"- **Anchors** (k-means, 1 − IoU, px at {summary['img_size']}): {anchors}",
         f"- **Epochs run**: {len(rows)} in all"
-        + (f" ({summary['epochs_run']} in the fine-tuning, best epoch {summary['best_epoch']} "
+        + (f" ({summary['epochs_run']} in the last stage, best epoch {summary['best_epoch']} "
            f"of it" if fine_tuned else f" (best epoch {summary['best_epoch']}")
-        + f", stopped early: {summary['stopped_early']}); training time {train_min:.1f} min on 2 CPU cores (shared with other work at times).",
+        + f", stopped early: {summary['stopped_early']}; the last stage in "
+        f"{summary.get('precision', 'fp32')}); training time {train_min:.1f} min on 2 CPU cores (shared with other work at times).",
         f"- **Best validation loss**: {summary['best_val_loss']:.3f}; per scale: "
         + ", ".join(f"{k} {v:.3f}" for k, v in summary["best_val_per_scale"].items()),
         f"- **Loss curve**: `{name}-loss.png`", "",

@@ -79,7 +79,9 @@ def dataset_yaml(records: list[dict], settings: dict) -> str:
         "seed": settings["seed"],
         "split_note": "the trainer shuffles the images with 'seed' and trains on the first "
                       "'split' of them; frames of one episode are near-duplicates, so measure "
-                      "held-out accuracy on a dataset generated with another --seed",
+                      "held-out accuracy on a dataset generated with another --seed; "
+                      "`perception train --split-block N` (N = frames per episode, which "
+                      "are numbered consecutively) keeps each episode on one side",
         "images": len(images_of(records)),
         "objects": counts,
         "size": [settings["width"], settings["height"]],

@@ -32,6 +32,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--threads", type=int, default=2, help="torch threads")
     tr.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                     help="bf16: bfloat16 autocast (needs a CPU with AVX512-BF16 or AMX)")
+    tr.add_argument("--split-block", type=int, default=1,
+                    help="split train/validation in runs of N consecutive images (e.g. one "
+                         "episode or clip) so near-duplicate frames stay on one side")
     tr.add_argument("--no-resume", action="store_true", help="ignore OUT/last.pt and start over")
     tr.add_argument("--quiet", action="store_true", help="no progress output")
     tr.set_defaults(func=_train)
@@ -60,7 +63,7 @@ def _train(args: argparse.Namespace) -> int:
         args.data, args.config, args.out, epochs=args.epochs, batch_size=args.batch_size,
         img_size=args.img_size, lr=args.lr, workers=args.workers, max_images=args.max_images,
         max_batches=args.max_batches, init=args.init, anchors=args.anchors, threads=args.threads,
-        precision=args.precision, resume=not args.no_resume, quiet=args.quiet,
+        precision=args.precision, split_block=args.split_block, resume=not args.no_resume, quiet=args.quiet,
     )
     print(json.dumps(summary, indent=2))
     return 0

@@ -147,15 +147,32 @@ def load_sample(sample: Sample, names: tuple[str, ...]) -> tuple[np.ndarray, np.
     return image, boxes[keep]
 
 
-def split_samples(spec: DatasetSpec, max_images: int | None = None) -> tuple[list[Sample], list[Sample]]:
-    """Seeded shuffle, optional cap, then the train / validation split (≥ 1 image each)."""
-    order = np.random.default_rng(spec.seed).permutation(len(spec.samples))
-    samples = [spec.samples[i] for i in order]
+def split_samples(spec: DatasetSpec, max_images: int | None = None, block: int = 1
+                  ) -> tuple[list[Sample], list[Sample]]:
+    """Seeded shuffle, optional cap, then the train / validation split (≥ 1 image each).
+
+    ``block`` > 1 shuffles runs of ``block`` consecutive images (in file-name order) instead
+    of single images, so that a run lands whole on one side: frames cut from one video
+    clip or one simulated episode are near-duplicates, and with a per-image split the
+    validation loss would partly measure memorisation. ``paddysim dataset`` numbers each
+    episode's frames consecutively, so ``block = --frames-per-episode`` splits by episode.
+    The cap (``max_images``) then takes whole runs too, the last one possibly cut.
+    """
+    if block < 1:
+        raise InputError(f"--split-block {block}: must be at least 1 image.")
+    runs = [spec.samples[i:i + block] for i in range(0, len(spec.samples), block)]
+    order = np.random.default_rng(spec.seed).permutation(len(runs))
+    samples = [s for i in order for s in runs[i]]
     if max_images is not None:
         samples = samples[:max_images]
     if len(samples) < 2:
         raise InputError(f"{spec.root}: need at least 2 images for a train/validation split, got {len(samples)}.")
     n_train = min(len(samples) - 1, max(1, int(round(spec.split * len(samples)))))
+    if block > 1:  # move the cut to the nearest run boundary, keeping ≥ 1 image each side
+        ends = np.cumsum([len(runs[i]) for i in order])
+        ends = ends[(ends >= 1) & (ends <= len(samples) - 1)]
+        if len(ends):
+            n_train = int(ends[np.argmin(np.abs(ends - n_train))])
     return samples[:n_train], samples[n_train:]
 
 

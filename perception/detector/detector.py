@@ -93,6 +93,7 @@ class Detector:
         self._anchors = model.anchors_for(self.input_size)
         self._dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
         self.model = model.to(memory_format=torch.channels_last, dtype=self._dtype)
+        self.model.anchors = model.anchors.float()  # pixels stay float32: only the net is bf16
 
     @classmethod
     def from_weights(

@@ -126,6 +126,7 @@ def train(
     anchors: str | None = None,
     threads: int | None = 2,
     precision: str = "fp32",
+    split_block: int = 1,
     resume: bool = True,
     quiet: bool = False,
 ) -> dict:
@@ -149,6 +150,10 @@ def train(
         threads: torch intra-op threads. precision: ``fp32``, or ``bf16`` for bfloat16
             autocast (mixed precision: float32 weights and loss), which on a CPU with native
             bfloat16 (AVX512-BF16 / AMX) trains the lite model about 1.5–2× faster.
+        split_block: split the data in runs of this many consecutive images rather than
+            single images (see :func:`datasets.split_samples`; 12 = one episode of
+            ``paddysim dataset``'s default), so that near-duplicate frames do not straddle
+            the validation split. 1 (the paper's random split) is the default.
         resume: continue from ``out_dir/last.pt``.
         quiet: no progress bar or per-epoch lines.
 
@@ -170,9 +175,9 @@ def train(
     if len(spec.names) != cfg.num_classes:
         raise InputError(f"{spec.root / 'dataset.yaml'}: field 'names' has {len(spec.names)} classes; "
                          f"config {cfg.name!r} predicts {cfg.num_classes}.")
-    train_s, val_s = split_samples(spec, max_images)
+    train_s, val_s = split_samples(spec, max_images, split_block)
     out.mkdir(parents=True, exist_ok=True)
-    state = _load_checkpoint(paths["checkpoint"], cfg.name, size) if resume else None
+    state = _load_checkpoint(paths["checkpoint"], cfg.name, size, split_block) if resume else None
     if state is not None:
         model = YOLOv3(cfg, state["model"]["anchors"], size)
         model.load_state_dict(state["model"]["state_dict"])
@@ -226,21 +231,25 @@ def train(
         rec["epoch"] = epoch
         write_csv(paths["csv"], rec["history"], cfg.num_scales)
         plot_losses(paths["png"], rec["history"], cfg.num_scales, f"{cfg.name} loss")
-        _save_checkpoint(paths["checkpoint"], model, optimizer, rec, spec.names, cfg.name, size)
+        _save_checkpoint(paths["checkpoint"], model, optimizer, rec, spec.names, cfg.name, size,
+                         split_block)
         if not quiet:
             print(f"epoch {epoch}: loss {tr['loss']:.4f} val_loss {va['loss']:.4f} "
                   f"lr {row['lr']:.2e} ({row['seconds']:.0f} s)", file=sys.stderr)
-    return _write_summary(paths, rec, cfg.name, size, resumed_from, epochs, precision)
+    return _write_summary(paths, rec, cfg.name, size, resumed_from, epochs, precision,
+                          split_block)
 
 
-def _save_checkpoint(path, model, optimizer, rec, names, config_name: str, size: int) -> None:
+def _save_checkpoint(path, model, optimizer, rec, names, config_name: str, size: int,
+                     split_block: int) -> None:
     atomic_torch_save({"format": CHECKPOINT_FORMAT, "config_name": config_name, "img_size": size,
+                       "split_block": split_block,
                        "model": weights_dict(model, names), "optimizer": optimizer.state_dict(),
                        "torch_rng": torch.get_rng_state(), **rec}, path)
 
 
-def _load_checkpoint(path: Path, config_name: str, size: int) -> dict | None:
-    """The checkpoint in ``path`` if any; one of another config or size is an InputError."""
+def _load_checkpoint(path: Path, config_name: str, size: int, split_block: int = 1) -> dict | None:
+    """The checkpoint in ``path`` if any; one of another config, size or split is an InputError."""
     if not path.is_file():
         return None
     try:
@@ -254,15 +263,21 @@ def _load_checkpoint(path: Path, config_name: str, size: int) -> dict | None:
             f"{path}: checkpoint is for config {state.get('config_name')!r} at {state.get('img_size')} px, "
             f"not {config_name!r} at {size} px; use another --out or pass --no-resume."
         )
+    if state.get("split_block", 1) != split_block:  # another split: other validation images
+        raise InputError(
+            f"{path}: checkpoint was trained with --split-block {state.get('split_block', 1)}, "
+            f"not {split_block}; use the same value, another --out, or pass --no-resume."
+        )
     return state
 
 
 def _write_summary(paths: dict, rec: dict, config_name: str, size: int, resumed_from, epochs: int,
-                   precision: str) -> dict:
+                   precision: str, split_block: int) -> dict:
     best = next((r for r in rec["history"] if r["epoch"] == rec["best_epoch"]), {})
     per_scale = {k[len("val_"):]: v for k, v in best.items() if k.startswith("val_output_") and k.endswith("_loss")}
     summary = {
-        "config": config_name, "img_size": size, "precision": precision, "best_epoch": rec["best_epoch"],
+        "config": config_name, "img_size": size, "precision": precision,
+        "split_block": split_block, "best_epoch": rec["best_epoch"],
         "best_val_loss": None if not np.isfinite(rec["best_val"]) else rec["best_val"],
         "best_val_per_scale": per_scale, "epochs_run": rec["epoch"], "max_epochs": epochs,
         "stopped_early": bool(rec["stopped"]), "resumed_from": resumed_from, "final_lr": rec["lr"],

@@ -46,3 +46,9 @@ def make_dataset(root: Path, n: int = 8, size: tuple[int, int] = (96, 128), seed
 @pytest.fixture
 def tiny_dataset(tmp_path: Path) -> Path:
     return make_dataset(tmp_path / "data")
+
+
+@pytest.fixture
+def dataset_factory(tmp_path: Path):
+    """``make(n, **kw)`` → a fresh tiny dataset of ``n`` images (see :func:`make_dataset`)."""
+    return lambda n=8, **kw: make_dataset(tmp_path / f"data-{n}", n=n, **kw)

@@ -32,6 +32,21 @@ def test_split_is_seeded_and_65_35(tiny_dataset) -> None:
     assert len(split_samples(spec, max_images=4)[0]) == 3
 
 
+def test_block_split_keeps_runs_of_consecutive_images_together(dataset_factory) -> None:
+    """24 images as 6 'episodes' of 4 frames: each episode lands whole on one side."""
+    spec = read_dataset(dataset_factory(24))
+    train, val = split_samples(spec, block=4)
+    episode = {s.image.stem: int(s.image.stem[3:]) // 4 for s in spec.samples}
+    train_eps = {episode[s.image.stem] for s in train}
+    val_eps = {episode[s.image.stem] for s in val}
+    assert not train_eps & val_eps and len(train_eps | val_eps) == 6
+    assert (len(train), len(val)) == (16, 8)  # 0.65 × 24 = 15.6 → the boundary at 16
+    assert split_samples(spec, block=4) == (train, val)  # seeded
+    assert split_samples(spec, block=1) == split_samples(spec)  # the paper's per-image split
+    with pytest.raises(InputError, match="--split-block 0"):
+        split_samples(spec, block=0)
+
+
 def test_flips_move_boxes_with_pixels(tiny_dataset) -> None:
     spec = read_dataset(tiny_dataset)
     plain = DetectionDataset(list(spec.samples), spec.names, 128)

@@ -54,6 +54,10 @@ def test_train_resumes_from_checkpoint(tiny_dataset, tmp_path) -> None:
     assert lines[1] == row1 and len(lines) == 3
     with pytest.raises(InputError, match="checkpoint"):
         train(tiny_dataset, "yolov3-lite", out, epochs=3, **opts)
+    # another split would validate on other images: refused, and nothing is overwritten
+    with pytest.raises(InputError, match="--split-block 1, not 2"):
+        train(tiny_dataset, "yolov3-paddy-lite", out, epochs=3, split_block=2, **opts)
+    assert (out / "history.csv").read_text().splitlines() == lines
 
 
 def test_transfer_init(tiny_dataset, tmp_path) -> None:
