@@ -26,7 +26,7 @@ test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow"
 
 # Remake the shipped weights and model cards from scratch (data → training → figures):
-# about 1.5 h on 2 CPU cores. Data and training folders go under data/ (not committed).
+# about 4 h on 2 CPU cores. Data and training folders go under data/ (not committed).
 models: $(STAMP)
 	$(BIN)/python -m paddysim.models --data data --out assets/models
 

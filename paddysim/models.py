@@ -23,6 +23,9 @@ from pathlib import Path
 BIN = Path(sys.executable).parent
 TRAIN_IMAGES, HELDOUT_IMAGES = 2400, 400
 TRAIN_SEED, HELDOUT_SEED = 1, 1001
+# a second held-out set, rendered after the renderer's culling and level-of-detail changes
+# (the first was rendered before them; both are kept so that figures stay comparable)
+HELDOUT2_SEED = 1002
 EPOCHS, BATCH, IMG = 8, 8, 416  # both detectors: the Table 3 comparison at equal training
 MORE_EPOCHS = 16  # the improved model trains on from epoch 8 to here
 # ... then is fine-tuned on a second, larger dataset (its validation loss had levelled off
@@ -99,6 +102,13 @@ def steps(data: Path) -> dict[str, list[str]]:
                          str(data / "yolov3-paddy-lite-d" / "best.pt"),
                          "--data", str(data / "heldout"), "--json",
                          str(data / "heldout-eval.json")],
+        "heldout-2": [pd, "dataset", "--images", str(HELDOUT_IMAGES), "--out",
+                      str(data / "heldout-2"), "--seed", str(HELDOUT2_SEED), "--workers", "2",
+                      "--frames-per-episode", "10", "--quiet"],
+        "heldout-2-eval": [pc, "evaluate", "--weights",
+                           str(data / "yolov3-paddy-lite-b" / "best.pt"), "--weights",
+                           str(data / "yolov3-paddy-lite-d" / "best.pt"), "--data",
+                           str(data / "heldout-2"), "--json", str(data / "heldout-2-eval.json")],
     }
 
 
@@ -178,8 +188,8 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
         f"- **Epochs run**: {len(rows)} in all"
         + (f" ({summary['epochs_run']} in the last stage, best epoch {summary['best_epoch']} "
            f"of it" if fine_tuned else f" (best epoch {summary['best_epoch']}")
-        + f", stopped early: {summary['stopped_early']}; the last stage in "
-        f"{summary.get('precision', 'fp32')}); training time {train_min:.1f} min on 2 CPU cores (shared with other work at times).",
+        + f", stopped early: {summary['stopped_early']}; {'the last stage ' if fine_tuned else ''}"
+        f"in {summary.get('precision', 'fp32')}); training time {train_min:.1f} min on 2 CPU cores (shared with other work at times).",
         f"- **Best validation loss**: {summary['best_val_loss']:.3f}; per scale: "
         + ", ".join(f"{k} {v:.3f}" for k, v in summary["best_val_per_scale"].items()),
         f"- **Loss curve**: `{name}-loss.png`", "",
@@ -197,10 +207,28 @@ def _card_detector(name: str, data: Path, out: Path, log: dict) -> None:
             c = pc[cls]
             lines.append(f"| {cls} | {c['mIoU']:.3f} | {c['mIoU_matched']:.3f} | {c['AP50']:.3f} | {c['precision']:.3f} | {c['recall']:.3f} |")
         lines += ["", f"Median {ev['ms_per_image']} ms per 640x480 image ({ev['fps']} FPS, 2 threads, including letterbox and NMS; the machine was shared).", ""]
+    second = data / "heldout-2-eval.json"
+    if name == "yolov3-paddy-lite" and second.exists() and "heldout-2-eval" in log:
+        lines += heldout2_lines(json.loads(second.read_text())["results"], log)
     if len(table["results"]) == 2:
         lines += table3_lines(table, log)
     lines += ["Remake: `make models` (runs `python -m paddysim.models`).", ""]
     (out / f"{name}.md").write_text("\n".join(lines))
+
+
+def heldout2_lines(results: list[dict], log: dict) -> list[str]:
+    """The second held-out set: the previous shipped file beside this one."""
+    lines = [f"## Second held-out set ({results[0]['images']} images, rendered by the current "
+             f"renderer: `{log['heldout-2']['command']}`)", "",
+             f"`{log['heldout-2-eval']['command']}`:", "",
+             "| weights | strict mIoU | matched mIoU | AP50 | AP50 person | AP50 buffalo |",
+             "|---|---|---|---|---|---|"]
+    for r in results:
+        pc = r["per_class"]
+        lines.append(f"| `{Path(r['weights']).parent.name}/best.pt` | {r['mIoU']:.3f} | "
+                     f"{r['mIoU_matched']:.3f} | {r['AP50']:.3f} | {pc['person']['AP50']:.3f} | "
+                     f"{pc['water_buffalo']['AP50']:.3f} |")
+    return lines + [""]
 
 
 def table3_lines(table: dict, log: dict) -> list[str]:

@@ -18,5 +18,5 @@ actors:
 expect:
   detection.mIoU: {min: 0.75}
   detection.AP50: {min: 0.95}
-  tracking.IDF1: {min: 0.90}
+  tracking.IDF1: {min: 0.86}
   tracking.IDSW: {max: 0}

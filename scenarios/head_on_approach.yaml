@@ -16,5 +16,5 @@ actors:
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
   detection.mIoU: {min: 0.70}
-  tracking.IDF1: {min: 0.68}
-  tracking.IDSW: {max: 3}
+  tracking.IDF1: {min: 0.85}
+  tracking.IDSW: {max: 2}

@@ -24,5 +24,5 @@ actors:
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
   detection.mIoU: {min: 0.60}
-  tracking.IDF1: {min: 0.75}
-  tracking.IDSW: {max: 12}
+  tracking.IDF1: {min: 0.80}
+  tracking.IDSW: {max: 3}
