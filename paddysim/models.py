@@ -48,6 +48,13 @@ def _precision() -> str:
 def steps(data: Path) -> dict[str, list[str]]:
     """Step name → the command it runs."""
     pd, pc = str(BIN / "paddysim"), str(BIN / "perception")
+
+    def late_stage(dataset: str, out: str, init: str) -> list[str]:
+        """Train on from ``init``'s best epoch at the learning rate training had reached."""
+        return [pc, "train", "--data", str(data / dataset), "--config", "yolov3-paddy-lite",
+                "--out", str(data / out), "--epochs", str(POLISH_EPOCHS), "--batch-size",
+                str(BATCH), "--img-size", str(IMG), "--lr", POLISH_LR, "--init",
+                str(data / init / "best.pt"), "--precision", _precision(), "--quiet"]
     return {
         "data": [pd, "dataset", "--images", str(TRAIN_IMAGES), "--out", str(data / "train"),
                  "--seed", str(TRAIN_SEED), "--workers", "2", "--crops",
@@ -78,21 +85,11 @@ def steps(data: Path) -> dict[str, list[str]]:
                          "--epochs", str(FINETUNE_EPOCHS), "--batch-size", str(BATCH),
                          "--img-size", str(IMG), "--init",
                          str(data / "yolov3-paddy-lite" / "best.pt"), "--quiet"],
-        "paddy-lite-c": [pc, "train", "--data", str(data / "train-b"), "--config",
-                         "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite-c"),
-                         "--epochs", str(POLISH_EPOCHS), "--batch-size", str(BATCH),
-                         "--img-size", str(IMG), "--lr", POLISH_LR, "--init",
-                         str(data / "yolov3-paddy-lite-b" / "best.pt"), "--precision",
-                         _precision(), "--quiet"],
+        "paddy-lite-c": late_stage("train-b", "yolov3-paddy-lite-c", "yolov3-paddy-lite-b"),
         "data-c": [pd, "dataset", "--images", str(THIRD_IMAGES), "--out",
                    str(data / "train-c"), "--seed", str(THIRD_SEED), "--workers", "2",
                    "--frames-per-episode", "12", "--quiet"],
-        "paddy-lite-d": [pc, "train", "--data", str(data / "train-c"), "--config",
-                         "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite-d"),
-                         "--epochs", str(POLISH_EPOCHS), "--batch-size", str(BATCH),
-                         "--img-size", str(IMG), "--lr", POLISH_LR, "--init",
-                         str(data / "yolov3-paddy-lite-c" / "best.pt"), "--precision",
-                         _precision(), "--quiet"],
+        "paddy-lite-d": late_stage("train-c", "yolov3-paddy-lite-d", "yolov3-paddy-lite-c"),
         "encoder": [pc, "train-encoder", "--crops", str(data / "train" / "crops"), "--out",
                     str(data / "encoder"), "--epochs", "15", "--threads", "1", "--quiet"],
         "table3": [pc, "evaluate", "--weights", str(data / "yolov3-lite" / "best.pt"),

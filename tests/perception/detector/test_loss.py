@@ -62,35 +62,17 @@ def test_loss_parts_add_up() -> None:
     assert torch.isfinite(empty)
 
 
-def test_loss_falls_when_overfitting_8_images(tiny_dataset) -> None:
+def _overfit_losses(dataset, bf16: bool, steps: int = 40) -> list[float]:
+    """Loss per Adam step on the same 8 images, the forward under bf16 autocast if asked."""
     torch.manual_seed(0)
-    spec = read_dataset(tiny_dataset)
+    spec = read_dataset(dataset)
     ds = DetectionDataset(list(spec.samples), spec.names, 128)
     images, targets = collate([ds[i] for i in range(8)])
     model = build_model("yolov3-paddy-lite", input_size=128).train()
     opt = torch.optim.Adam(model.parameters(), lr=3e-3)
     losses = []
-    for _ in range(40):
-        loss, _ = yolo_loss(model(images), targets, model.anchors_for(128), model.strides, 2)
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        losses.append(float(loss.detach()))
-    assert min(losses[-5:]) < 0.5 * losses[0], losses
-
-
-@pytest.mark.skipif(not bf16_supported(), reason="this CPU has no native bfloat16")
-def test_loss_falls_when_overfitting_8_images_under_bf16_autocast(tiny_dataset, tmp_path) -> None:
-    """The trainer's mixed precision: bf16 forward, float32 loss, weights and Adam state."""
-    torch.manual_seed(0)
-    spec = read_dataset(tiny_dataset)
-    ds = DetectionDataset(list(spec.samples), spec.names, 128)
-    images, targets = collate([ds[i] for i in range(8)])
-    model = build_model("yolov3-paddy-lite", input_size=128).train()
-    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
-    losses = []
-    for _ in range(40):
-        with torch.autocast("cpu", dtype=torch.bfloat16):
+    for _ in range(steps):
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             maps = model(images)
         loss, _ = yolo_loss([m.float() for m in maps], targets, model.anchors_for(128),
                             model.strides, 2)
@@ -98,6 +80,18 @@ def test_loss_falls_when_overfitting_8_images_under_bf16_autocast(tiny_dataset, 
         loss.backward()
         opt.step()
         losses.append(float(loss.detach()))
+    return losses
+
+
+def test_loss_falls_when_overfitting_8_images(tiny_dataset) -> None:
+    losses = _overfit_losses(tiny_dataset, bf16=False)
+    assert min(losses[-5:]) < 0.5 * losses[0], losses
+
+
+@pytest.mark.skipif(not bf16_supported(), reason="this CPU has no native bfloat16")
+def test_loss_falls_when_overfitting_8_images_under_bf16_autocast(tiny_dataset, tmp_path) -> None:
+    """The trainer's mixed precision: bf16 forward, float32 loss, weights and Adam state."""
+    losses = _overfit_losses(tiny_dataset, bf16=True)
     assert min(losses[-5:]) < 0.5 * losses[0], losses
     # and through train(): float32 weights come out, and the summary says how they were made
     summary = train(tiny_dataset, "yolov3-paddy-lite", tmp_path / "bf16", epochs=1,
