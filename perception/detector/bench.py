@@ -26,7 +26,6 @@ import numpy as np
 import torch
 
 from perception.detector.configs import CONFIGS
-from perception.detector.decode import decode
 from perception.detector.detector import Detector, bf16_supported
 from perception.detector.flops import gflops
 from perception.detector.model import YOLOv3, build_model
@@ -39,18 +38,10 @@ WARMUP = 3
 
 
 def _runner(model: YOLOv3, size: int, bf16: bool = False):
-    """A zero-argument callable doing one frame's forward + decode, as Detector does."""
-    dtype = torch.bfloat16 if bf16 else torch.float32
-    anchors = model.anchors_for(size)
-    fused = model.eval().fuse().to(memory_format=torch.channels_last, dtype=dtype)
-    x = torch.rand(1, 3, size, size).to(dtype).contiguous(memory_format=torch.channels_last)
-
-    def run() -> None:
-        with torch.inference_mode():
-            maps = [m.float() for m in fused(x)]
-            decode(maps, anchors, fused.strides, fused.num_classes)
-
-    return run
+    """A zero-argument callable doing one frame's network + decode through :meth:`Detector.raw`."""
+    det = Detector(model, input_size=size, precision="bf16" if bf16 else "fp32")
+    x = torch.rand(1, 3, size, size).contiguous(memory_format=torch.channels_last)
+    return lambda: det.raw(x)
 
 
 def _time_rounds(runs: list, repeats: int) -> list[list[float]]:

@@ -170,7 +170,7 @@ def split_samples(spec: DatasetSpec, max_images: int | None = None, block: int =
     n_train = min(len(samples) - 1, max(1, int(round(spec.split * len(samples)))))
     if block > 1:  # move the cut to the nearest run boundary, keeping ≥ 1 image each side
         ends = np.cumsum([len(runs[i]) for i in order])
-        ends = ends[(ends >= 1) & (ends <= len(samples) - 1)]
+        ends = ends[ends <= len(samples) - 1]
         if len(ends):
             n_train = int(ends[np.argmin(np.abs(ends - n_train))])
     return samples[:n_train], samples[n_train:]

@@ -103,10 +103,11 @@ def main(args: argparse.Namespace) -> int:
     from perception.detector import Detector
     from perception.detector.detector import check_precision
 
+    precision = check_precision(args.precision, "--precision")
     results = []
     for path in args.weights:
         det = Detector.from_weights(path, threads=args.threads, conf_threshold=args.conf_threshold,
-                                    precision=check_precision(args.precision, "--precision"))
+                                    precision=precision)
         results.append({"weights": path, **evaluate(det, args.data, args.max_images)})
     print(f"{'config':<20} {'mIoU':>6} {'matched':>8} {'AP50':>6} {'AP50 pers':>9} "
           f"{'AP50 buff':>9} {'FPS':>7}")
