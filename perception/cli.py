@@ -22,6 +22,7 @@ _COMMAND_MODULES = (
 _BENCHMARKS = {
     "detector": "perception.detector.bench",
     "tracker": "perception.tracking.bench",
+    "train": "perception.detector.bench_train",
 }
 
 
@@ -40,6 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--size", type=int, default=416, help="detector input size (px)")
     bench.add_argument("--json", dest="json_out", default=None, help="also write the JSON here")
     bench.add_argument("--repeats", type=int, default=None, help="timed repetitions")
+    bench.add_argument("--config", default=None,
+                       help="detector config for `bench train` (default yolov3-paddy-lite)")
     bench.set_defaults(func=_run_bench)
     return parser
 

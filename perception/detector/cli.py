@@ -35,6 +35,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--split-block", type=int, default=1,
                     help="split train/validation in runs of N consecutive images (e.g. one "
                          "episode or clip) so near-duplicate frames stay on one side")
+    tr.add_argument("--recipe", choices=("paper", "sim"), default="paper",
+                    help="paper: Eq. 1-4 and the paper's recipe, unchanged; sim: the shipped "
+                         "weights' recipe (see perception/detector/recipe.py)")
+    tr.add_argument("--val-images", type=int, default=None,
+                    help="validate on about this many images (whole --split-block runs) "
+                         "instead of the dataset's split fraction")
+    ab = tr.add_argument_group("sim recipe switches (ablations)")
+    ab.add_argument("--assign", choices=("multi", "single"), default=None,
+                    help="positives: every fitting anchor at up to 3 cells (sim), or one")
+    ab.add_argument("--box-loss", choices=("ciou", "giou"), default=None)
+    ab.add_argument("--obj-target", choices=("iou", "one"), default=None)
+    ab.add_argument("--no-ema", dest="ema", action="store_false", default=None)
+    ab.add_argument("--schedule", choices=("cosine", "plateau"), default=None)
+    ab.add_argument("--no-mosaic", dest="mosaic", action="store_false", default=None)
+    ab.add_argument("--no-affine", dest="affine", action="store_false", default=None)
+    ab.add_argument("--no-hsv", dest="hsv", action="store_false", default=None)
     tr.add_argument("--no-resume", action="store_true", help="ignore OUT/last.pt and start over")
     tr.add_argument("--quiet", action="store_true", help="no progress output")
     tr.set_defaults(func=_train)
@@ -57,13 +73,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _train(args: argparse.Namespace) -> int:
+    from perception.detector.recipe import make_recipe
     from perception.detector.train import train
 
+    recipe = make_recipe(args.recipe, assign=args.assign, box_loss=args.box_loss,
+                         obj_target=args.obj_target, ema=args.ema, schedule=args.schedule,
+                         mosaic=args.mosaic, affine=args.affine, hsv=args.hsv)
     summary = train(
         args.data, args.config, args.out, epochs=args.epochs, batch_size=args.batch_size,
         img_size=args.img_size, lr=args.lr, workers=args.workers, max_images=args.max_images,
         max_batches=args.max_batches, init=args.init, anchors=args.anchors, threads=args.threads,
-        precision=args.precision, split_block=args.split_block, resume=not args.no_resume, quiet=args.quiet,
+        precision=args.precision, split_block=args.split_block, recipe=recipe,
+        val_images=args.val_images, resume=not args.no_resume, quiet=args.quiet,
     )
     print(json.dumps(summary, indent=2))
     return 0

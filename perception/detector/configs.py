@@ -44,6 +44,8 @@ class DetectorConfig:
         input_size: default square input side in pixels (any multiple of 32 works).
         num_classes: number of classes C (the paper: 2).
         anchors: default anchors ``(w, h)`` px at ``input_size``, coarsest scale first.
+        xy_scale: how box centres decode (see decode.py): 1.0 YOLOv3's (the paper's), 2.0
+            the ``sim`` recipe's, whose neighbouring cells also predict a centre.
     """
 
     name: str
@@ -53,6 +55,7 @@ class DetectorConfig:
     input_size: int = 416
     num_classes: int = 2
     anchors: tuple[tuple[tuple[float, float], ...], ...] = field(default=PADDY_ANCHORS)
+    xy_scale: float = 1.0
 
     @property
     def num_scales(self) -> int:
@@ -86,9 +89,12 @@ class DetectorConfig:
                 input_size=int(data["input_size"]),
                 num_classes=int(data["num_classes"]),
                 anchors=anchors,
+                xy_scale=float(data.get("xy_scale", 1.0)),  # files before the sim recipe: 1
             )
         except (KeyError, TypeError, ValueError) as err:
             raise InputError(f"{source}: the detector config is malformed ({err!r}).") from None
+        if not 1.0 <= cfg.xy_scale <= 3.0:
+            raise InputError(f"{source}: field 'xy_scale' is {cfg.xy_scale}; expected 1.0 to 3.0.")
         if cfg.head not in ("improved", "standard") or len(cfg.anchors) != cfg.num_scales:
             raise InputError(
                 f"{source}: the detector config has head {cfg.head!r} with "

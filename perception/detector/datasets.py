@@ -147,8 +147,8 @@ def load_sample(sample: Sample, names: tuple[str, ...]) -> tuple[np.ndarray, np.
     return image, boxes[keep]
 
 
-def split_samples(spec: DatasetSpec, max_images: int | None = None, block: int = 1
-                  ) -> tuple[list[Sample], list[Sample]]:
+def split_samples(spec: DatasetSpec, max_images: int | None = None, block: int = 1,
+                  val_images: int | None = None) -> tuple[list[Sample], list[Sample]]:
     """Seeded shuffle, optional cap, then the train / validation split (≥ 1 image each).
 
     ``block`` > 1 shuffles runs of ``block`` consecutive images (in file-name order) instead
@@ -157,6 +157,8 @@ def split_samples(spec: DatasetSpec, max_images: int | None = None, block: int =
     validation loss would partly measure memorisation. ``paddysim dataset`` numbers each
     episode's frames consecutively, so ``block = --frames-per-episode`` splits by episode.
     The cap (``max_images``) then takes whole runs too, the last one possibly cut.
+    ``val_images``, when given, sets the validation size (about that many images, whole
+    runs) instead of the ``split`` fraction.
     """
     if block < 1:
         raise InputError(f"--split-block {block}: must be at least 1 image.")
@@ -167,7 +169,11 @@ def split_samples(spec: DatasetSpec, max_images: int | None = None, block: int =
         samples = samples[:max_images]
     if len(samples) < 2:
         raise InputError(f"{spec.root}: need at least 2 images for a train/validation split, got {len(samples)}.")
-    n_train = min(len(samples) - 1, max(1, int(round(spec.split * len(samples)))))
+    if val_images is not None and val_images < 1:
+        raise InputError(f"--val-images {val_images}: must be at least 1 image.")
+    wanted = (len(samples) - val_images if val_images is not None
+              else int(round(spec.split * len(samples))))
+    n_train = min(len(samples) - 1, max(1, wanted))
     if block > 1:  # move the cut to the nearest run boundary, keeping ≥ 1 image each side
         ends = np.cumsum([len(runs[i]) for i in order])
         ends = ends[ends <= len(samples) - 1]

@@ -1,8 +1,13 @@
 """Turn raw prediction maps into boxes (torch, so ONNX export can include it).
 
 For a cell ``(cx, cy)`` of a grid with stride ``s`` and anchor ``(aw, ah)``:
-``x = (σ(tx) + cx)·s``, ``y = (σ(ty) + cy)·s``, ``w = aw·exp(tw)``, ``h = ah·exp(th)``,
+``x = (k·σ(tx) − (k − 1)/2 + cx)·s`` (likewise y), ``w = aw·exp(tw)``, ``h = ah·exp(th)``,
 objectness ``σ(to)`` and independent class probabilities ``σ(tc)`` (no softmax).
+
+``k`` is the config's ``xy_scale``: 1 gives YOLOv3's ``σ(tx) + cx`` (the paper's, a centre
+strictly inside its cell); 2 (YOLOv4's "scale_x_y") lets a cell reach centres up to half a
+cell beyond its borders, which the ``sim`` recipe needs because it also makes the
+neighbouring cells nearest a centre responsible for it.
 """
 
 from __future__ import annotations
@@ -28,8 +33,16 @@ def cell_grid(h: int, w: int, device: torch.device | None = None) -> torch.Tenso
     return torch.stack([xs, ys], dim=-1).view(1, 1, h, w, 2)
 
 
+def cell_offsets(txy: torch.Tensor, xy_scale: float = 1.0) -> torch.Tensor:
+    """Raw ``tx, ty`` → the centre's offset from its cell's corner, in cells."""
+    if xy_scale == 1.0:
+        return torch.sigmoid(txy)
+    return torch.sigmoid(txy) * xy_scale - (xy_scale - 1.0) / 2.0
+
+
 def decode(
-    maps: list[torch.Tensor], anchors: torch.Tensor, strides: tuple[int, ...], num_classes: int
+    maps: list[torch.Tensor], anchors: torch.Tensor, strides: tuple[int, ...], num_classes: int,
+    xy_scale: float = 1.0,
 ) -> torch.Tensor:
     """Raw maps (coarsest first) → ``(B, N, 5 + C)`` rows ``x1, y1, x2, y2, obj, p_0 … p_{C-1}``.
 
@@ -38,6 +51,7 @@ def decode(
         anchors: ``(S, 3, 2)`` anchor sizes in pixels of this input.
         strides: per scale input pixels per cell (32, 16[, 8]).
         num_classes: C.
+        xy_scale: the centre's scale ``k`` (see the module docstring).
 
     Boxes are in network-input pixels; N = Σ 3·H·W.
     """
@@ -45,7 +59,7 @@ def decode(
     for raw, anc, stride in zip(maps, anchors, strides, strict=True):
         p = split_maps(raw, num_classes)
         b, _, h, w, _ = p.shape
-        xy = (torch.sigmoid(p[..., :2]) + cell_grid(h, w, raw.device)) * float(stride)
+        xy = (cell_offsets(p[..., :2], xy_scale) + cell_grid(h, w, raw.device)) * float(stride)
         wh = torch.exp(p[..., 2:4].clamp(max=MAX_LOG_WH)) * anc.view(1, 3, 1, 1, 2)
         conf = torch.sigmoid(p[..., 4:])
         boxes = torch.cat([xy - wh / 2, xy + wh / 2, conf], dim=-1)

@@ -118,7 +118,8 @@ class Detector:
         with torch.inference_mode():
             x = batch.to(self._dtype).contiguous(memory_format=torch.channels_last)
             maps = [m.float() for m in self.model(x)]
-            return decode(maps, self._anchors, self.model.strides, self.model.num_classes)
+            return decode(maps, self._anchors, self.model.strides, self.model.num_classes,
+                          self.model.config.xy_scale)
 
     def __call__(self, images: Sequence[np.ndarray]) -> list[np.ndarray]:
         """Detect in a batch of RGB uint8 ``(H, W, 3)`` images; one ``(N, 6)`` array each."""

@@ -15,7 +15,7 @@ import numpy as np
 from perception.detector.datasets import load_sample, read_dataset
 from perception.errors import InputError
 from perception.fileio import write_json_atomic
-from perception.metrics.detection import match_detections, summarise
+from perception.metrics.detection import match_detections, per_height, summarise
 
 
 def collect(detector, data_dir: str, max_images: int | None = None
@@ -25,9 +25,14 @@ def collect(detector, data_dir: str, max_images: int | None = None
     samples = list(spec.samples)[:max_images] if max_images else list(spec.samples)
     if not samples:
         raise InputError(f"{data_dir}: the dataset has no images")
+    return collect_samples(detector, samples, spec.names)
+
+
+def collect_samples(detector, samples, names) -> tuple[dict[str, np.ndarray], list[float]]:
+    """:func:`collect` over given samples (e.g. a training run's validation split)."""
     gt_f, gt_b, gt_c, det_f, det_b, det_s, det_c, times = [], [], [], [], [], [], [], []
     for i, sample in enumerate(samples, start=1):
-        image, boxes = load_sample(sample, spec.names)
+        image, boxes = load_sample(sample, names)
         t0 = time.perf_counter()
         dets = detector.detect(image)
         times.append(time.perf_counter() - t0)
@@ -44,17 +49,21 @@ def collect(detector, data_dir: str, max_images: int | None = None
 
 
 def score(arrays: dict[str, np.ndarray], class_names: tuple[str, ...]) -> dict:
-    """Class-agnostic overall scores and class-aware per-class scores."""
+    """Class-agnostic overall scores, class-aware per-class scores, and class-agnostic
+    scores per box-height band of the source image (``per_height``: ``<24``, ``24-64``,
+    ``>=64`` px)."""
     a = arrays
-    overall = summarise(match_detections(a["gt_frame"], a["gt_box"], a["det_frame"],
-                                         a["det_box"], a["det_score"]))
+    matches = match_detections(a["gt_frame"], a["gt_box"], a["det_frame"], a["det_box"],
+                               a["det_score"])
+    overall = summarise(matches)
+    bands = per_height(matches, a["gt_box"][:, 3], a["det_box"][:, 3])
     per_class = {}
     for cid, name in enumerate(class_names):
         g, d = a["gt_class"] == cid, a["det_class"] == cid
         per_class[name] = summarise(match_detections(a["gt_frame"][g], a["gt_box"][g],
                                                      a["det_frame"][d], a["det_box"][d],
                                                      a["det_score"][d]))
-    return {**overall, "per_class": per_class}
+    return {**overall, "per_class": per_class, "per_height": bands}
 
 
 def time_per_image(detector, data_dir: str, images: int = 60, conf_threshold: float = 0.3
@@ -115,6 +124,9 @@ def main(args: argparse.Namespace) -> int:
         pc = r["per_class"]
         print(f"{r['config']:<20} {r['mIoU']:6.3f} {r['mIoU_matched']:8.3f} {r['AP50']:6.3f} "
               f"{pc['person']['AP50']:9.3f} {pc['water_buffalo']['AP50']:9.3f} {r['fps']:7.1f}")
+        bands = "  ".join(f"{k}: AP50 {v['AP50']:.3f} matched {v['mIoU_matched']:.3f} "
+                          f"recall {v['recall']:.3f}" for k, v in r["per_height"].items())
+        print(f"{'  by height':<20} {bands}")
     out = {"results": results}
     if len(results) == 2:
         out["speed_ratio_second_over_first"] = round(results[0]["ms_per_image"] /

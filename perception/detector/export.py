@@ -33,7 +33,8 @@ class _Decoded(nn.Module):
         self.register_buffer("anchors", model.anchors_for(size))
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
-        return decode(self.model(images), self.anchors, self.model.strides, self.model.num_classes)
+        return decode(self.model(images), self.anchors, self.model.strides, self.model.num_classes,
+                      self.model.config.xy_scale)
 
 
 def export_onnx(weights: str | os.PathLike, out: str | os.PathLike, img_size: int | None = None,

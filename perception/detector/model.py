@@ -59,7 +59,8 @@ class YOLOv3(nn.Module):
 
     def predict(self, x: torch.Tensor) -> torch.Tensor:
         """``(B, 3, S, S)`` → decoded ``(B, N, 5 + C)`` (see :func:`decode.decode`)."""
-        return decode(self(x), self.anchors_for(x.shape[-1]), self.strides, self.num_classes)
+        return decode(self(x), self.anchors_for(x.shape[-1]), self.strides, self.num_classes,
+                      self.config.xy_scale)
 
     def residual_blocks(self) -> int:
         """Residual blocks in the backbone (23 at depth 1.0)."""

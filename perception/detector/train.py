@@ -9,13 +9,13 @@ the last completed epoch (``resume=False`` starts over).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import torch
 from torch.utils.data import DataLoader
 from tqdm import tqdm
@@ -24,9 +24,13 @@ from perception.detector.anchors import kmeans_anchors, split_by_scale
 from perception.detector.configs import get_config
 from perception.detector.datasets import letterboxed_sizes, read_dataset, split_samples
 from perception.detector.detector import check_precision
+from perception.detector.ema import ModelEMA
 from perception.detector.history import plot_losses, write_csv
 from perception.detector.loss import yolo_loss
+from perception.detector.loss_sim import sim_loss
 from perception.detector.model import YOLOv3, build_model
+from perception.detector.recipe import Recipe, make_recipe
+from perception.detector.schedule import cosine_lr
 from perception.detector.train_data import DetectionDataset, collate
 from perception.detector.weights import (
     CHECKPOINT_FORMAT,
@@ -72,13 +76,25 @@ def _transfer(model: YOLOv3, source: YOLOv3) -> int:
     return len(matched)
 
 
+def _batch_loss(model: YOLOv3, maps, targets, size: int, recipe: Recipe):
+    anchors = model.anchors_for(size)
+    if recipe.loss == "sim":
+        return sim_loss(maps, targets, anchors, model.strides, model.num_classes,
+                        model.config.xy_scale, recipe.sim_loss)
+    return yolo_loss(maps, targets, anchors, model.strides, model.num_classes)
+
+
 def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
-               bf16: bool = False) -> dict[str, float]:
+               bf16: bool = False, recipe: Recipe | None = None, on_step=None
+               ) -> dict[str, float]:
     """One pass; trains when ``optimizer`` is given. Returns batch-averaged loss parts.
 
     ``bf16``: the network's forward (and so its backward) under bfloat16 autocast; the maps
     are cast back to float32 for the loss, and the weights and Adam's state stay float32.
+    ``on_step(model)`` runs before each optimiser step (the learning rate) and
+    ``on_step(None)`` after it (the weight average), when given.
     """
+    recipe = recipe or make_recipe("paper")
     training = optimizer is not None
     model.train(training)
     totals: dict[str, float] = {}
@@ -92,13 +108,16 @@ def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
                 maps = model(images)
             maps = [m.float() for m in maps]
-            loss, parts = yolo_loss(maps, targets, model.anchors_for(images.shape[-1]),
-                                    model.strides, model.num_classes)
+            loss, parts = _batch_loss(model, maps, targets, images.shape[-1], recipe)
             if training:
+                if on_step is not None:
+                    on_step(optimizer)
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
                 optimizer.step()
+                if on_step is not None:
+                    on_step(None)
             for k, v in parts.items():
                 totals[k] = totals.get(k, 0.0) + v
             n += 1
@@ -106,6 +125,20 @@ def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
             bar.set_postfix(loss=f"{totals['loss'] / n:.3f}")
     bar.close()
     return {k: v / max(n, 1) for k, v in totals.items()}
+
+
+def _val_metrics(model: YOLOv3, samples, names, size: int, precision: str) -> dict[str, float]:
+    """Strict / matched mIoU and AP50 of ``model`` on the validation images (original
+    pixels, conf ≥ 0.05 so that AP sees the curve)."""
+    from perception.detector.detector import Detector
+    from perception.detector.evaluate import collect_samples, score
+
+    det = Detector(model, class_names=names, input_size=size, conf_threshold=0.05,
+                   precision="bf16" if precision == "bf16" else "fp32")
+    arrays, _ = collect_samples(det, samples, names)
+    res = score(arrays, tuple(names))
+    return {"AP50": res["AP50"], "mIoU": res["mIoU"], "mIoU_matched": res["mIoU_matched"],
+            "fitness": 0.5 * (res["AP50"] + res["mIoU"])}
 
 
 def train(
@@ -127,6 +160,8 @@ def train(
     threads: int | None = 2,
     precision: str = "fp32",
     split_block: int = 1,
+    recipe: str | Recipe = "paper",
+    val_images: int | None = None,
     resume: bool = True,
     quiet: bool = False,
 ) -> dict:
@@ -154,6 +189,10 @@ def train(
             single images (see :func:`datasets.split_samples`; 12 = one episode of
             ``paddysim dataset``'s default), so that near-duplicate frames do not straddle
             the validation split. 1 (the paper's random split) is the default.
+        recipe: ``paper`` or ``sim`` (recipe.py), or a :class:`Recipe` with switches.
+        val_images: validate on this many images (whole runs of ``split_block``) and train
+            on the rest, instead of the dataset's ``split`` fraction (a simulator's data is
+            plentiful: 35 % of it is more validation than needed).
         resume: continue from ``out_dir/last.pt``.
         quiet: no progress bar or per-epoch lines.
 
@@ -162,9 +201,10 @@ def train(
         ``stopped_early``, ``resumed_from`` and ``paths`` (weights, checkpoint, csv, png, summary).
     """
     bf16 = check_precision(precision, "--precision") == "bf16"
+    rec_ = make_recipe(recipe) if isinstance(recipe, str) else recipe
     if threads:
         torch.set_num_threads(int(threads))
-    cfg = get_config(config)
+    cfg = dataclasses.replace(get_config(config), xy_scale=rec_.xy_scale)
     size = int(img_size or cfg.input_size)
     if size % 32 or size < 32:
         raise InputError(f"--img-size {size}: must be a positive multiple of 32.")
@@ -175,9 +215,10 @@ def train(
     if len(spec.names) != cfg.num_classes:
         raise InputError(f"{spec.root / 'dataset.yaml'}: field 'names' has {len(spec.names)} classes; "
                          f"config {cfg.name!r} predicts {cfg.num_classes}.")
-    train_s, val_s = split_samples(spec, max_images, split_block)
+    train_s, val_s = split_samples(spec, max_images, split_block, val_images)
     out.mkdir(parents=True, exist_ok=True)
-    state = _load_checkpoint(paths["checkpoint"], cfg.name, size, split_block) if resume else None
+    state = (_load_checkpoint(paths["checkpoint"], cfg.name, size, split_block, rec_.name)
+             if resume else None)
     if state is not None:
         model = YOLOv3(cfg, state["model"]["anchors"], size)
         model.load_state_dict(state["model"]["state_dict"])
@@ -190,15 +231,37 @@ def train(
             if not quiet:
                 print(f"init: copied {n} tensors from {init}", file=sys.stderr)
     optimizer = torch.optim.Adam(model.parameters(), lr=lr)
+    ema = ModelEMA(model) if rec_.ema else None
     rec = {"epoch": 0, "lr": lr, "best_val": math.inf, "best_epoch": 0, "bad": 0, "lr_bad": 0,
-           "history": [], "stopped": False}
+           "history": [], "stopped": False, "step": 0}
     if state is not None:
         optimizer.load_state_dict(state["optimizer"])
-        rec.update({k: state[k] for k in rec})
+        rec.update({k: state[k] for k in rec if k in state})
         torch.set_rng_state(state["torch_rng"])
+        if ema is not None and "ema" in state:
+            ema.load_state_dict(state["ema"])
     resumed_from = rec["epoch"] if state is not None else None
-    train_ds = DetectionDataset(train_s, spec.names, size, augment=True, seed=spec.seed)
+    train_ds = DetectionDataset(train_s, spec.names, size, augment=True, seed=spec.seed,
+                                aug=rec_.augment)
     val_ds = DetectionDataset(val_s, spec.names, size)
+    drop_last = len(train_ds) > batch_size
+    steps_per_epoch = len(train_ds) // batch_size if drop_last else 1
+    if max_batches is not None:
+        steps_per_epoch = min(steps_per_epoch, max_batches)
+    total_steps = steps_per_epoch * epochs
+
+    def on_step(optimizer_or_none) -> None:
+        if optimizer_or_none is not None:  # before the step: the learning rate
+            if rec_.schedule == "cosine":
+                warmup = min(rec_.warmup_steps, total_steps // 10)  # short runs: 10 %
+                rate = cosine_lr(rec["step"], total_steps, lr, warmup)
+                for group in optimizer_or_none.param_groups:
+                    group["lr"] = rate
+            return
+        rec["step"] += 1
+        if ema is not None:
+            ema.update(model)
+
     while not rec["stopped"] and rec["epoch"] < epochs:
         epoch = rec["epoch"] + 1
         train_ds.epoch = epoch
@@ -206,49 +269,61 @@ def train(
             group["lr"] = rec["lr"]
         gen = torch.Generator().manual_seed(spec.seed * 1000 + epoch)
         loader = DataLoader(train_ds, batch_size, shuffle=True, collate_fn=collate,
-                            num_workers=workers, generator=gen, drop_last=len(train_ds) > batch_size)
+                            num_workers=workers, generator=gen, drop_last=drop_last)
         vloader = DataLoader(val_ds, batch_size, collate_fn=collate, num_workers=workers)
         t0 = time.perf_counter()
         tr = _run_epoch(model, loader, optimizer, max_batches, f"epoch {epoch}/{epochs} train",
-                        quiet, bf16)
-        va = _run_epoch(model, vloader, None, max_batches, f"epoch {epoch}/{epochs} val", quiet,
-                        bf16)
-        row = {"epoch": epoch, "lr": rec["lr"], "seconds": round(time.perf_counter() - t0, 2),
+                        quiet, bf16, rec_, on_step)
+        judged = ema.module if ema is not None else model
+        va = _run_epoch(judged, vloader, None, max_batches, f"epoch {epoch}/{epochs} val", quiet,
+                        bf16, rec_)
+        if rec_.select == "val_metrics":
+            va.update(_val_metrics(judged, val_s, spec.names, size, precision))
+            figure = -va["fitness"]  # lower is better, like a loss
+        else:
+            figure = va["loss"]
+        row = {"epoch": epoch, "lr": optimizer.param_groups[0]["lr"],
+               "seconds": round(time.perf_counter() - t0, 2),
                **{f"train_{k}": v for k, v in tr.items()}, **{f"val_{k}": v for k, v in va.items()}}
         rec["history"].append(row)
-        if va["loss"] < rec["best_val"]:
-            rec.update(best_val=va["loss"], best_epoch=epoch, bad=0, lr_bad=0)
-            save_weights(model, paths["weights"], spec.names,
+        if figure < rec["best_val"]:
+            rec.update(best_val=figure, best_epoch=epoch, bad=0, lr_bad=0)
+            save_weights(judged, paths["weights"], spec.names,
                          meta={"epoch": epoch, "val_loss": va["loss"], "img_size": size,
-                               "precision": precision})
-        else:
+                               "precision": precision, "recipe": rec_.name,
+                               **({"val_fitness": va["fitness"]} if "fitness" in va else {})})
+        elif rec_.schedule == "plateau":
             rec["bad"] += 1
             rec["lr_bad"] += 1
             if rec["lr_bad"] >= lr_patience:
                 rec["lr"] *= 0.5
                 rec["lr_bad"] = 0
-            rec["stopped"] = rec["bad"] >= stop_patience
+            rec["stopped"] = rec_.early_stop and rec["bad"] >= stop_patience
         rec["epoch"] = epoch
         write_csv(paths["csv"], rec["history"], cfg.num_scales)
         plot_losses(paths["png"], rec["history"], cfg.num_scales, f"{cfg.name} loss")
         _save_checkpoint(paths["checkpoint"], model, optimizer, rec, spec.names, cfg.name, size,
-                         split_block)
+                         split_block, rec_.name, ema)
         if not quiet:
-            print(f"epoch {epoch}: loss {tr['loss']:.4f} val_loss {va['loss']:.4f} "
+            extra = (f" val AP50 {va['AP50']:.3f} mIoU {va['mIoU']:.3f} matched "
+                     f"{va['mIoU_matched']:.3f}" if "fitness" in va else "")
+            print(f"epoch {epoch}: loss {tr['loss']:.4f} val_loss {va['loss']:.4f}{extra} "
                   f"lr {row['lr']:.2e} ({row['seconds']:.0f} s)", file=sys.stderr)
     return _write_summary(paths, rec, cfg.name, size, resumed_from, epochs, precision,
-                          split_block)
+                          split_block, rec_)
 
 
 def _save_checkpoint(path, model, optimizer, rec, names, config_name: str, size: int,
-                     split_block: int) -> None:
+                     split_block: int, recipe: str = "paper", ema: ModelEMA | None = None) -> None:
+    extra = {"ema": ema.state_dict()} if ema is not None else {}
     atomic_torch_save({"format": CHECKPOINT_FORMAT, "config_name": config_name, "img_size": size,
-                       "split_block": split_block,
+                       "split_block": split_block, "recipe": recipe,
                        "model": weights_dict(model, names), "optimizer": optimizer.state_dict(),
-                       "torch_rng": torch.get_rng_state(), **rec}, path)
+                       "torch_rng": torch.get_rng_state(), **extra, **rec}, path)
 
 
-def _load_checkpoint(path: Path, config_name: str, size: int, split_block: int = 1) -> dict | None:
+def _load_checkpoint(path: Path, config_name: str, size: int, split_block: int = 1,
+                     recipe: str = "paper") -> dict | None:
     """The checkpoint in ``path`` if any; one of another config, size or split is an InputError."""
     if not path.is_file():
         return None
@@ -268,17 +343,25 @@ def _load_checkpoint(path: Path, config_name: str, size: int, split_block: int =
             f"{path}: checkpoint was trained with --split-block {state.get('split_block', 1)}, "
             f"not {split_block}; use the same value, another --out, or pass --no-resume."
         )
+    if state.get("recipe", "paper") != recipe:
+        raise InputError(
+            f"{path}: checkpoint was trained with --recipe {state.get('recipe', 'paper')}, not "
+            f"{recipe}; use the same recipe, another --out, or pass --no-resume."
+        )
     return state
 
 
 def _write_summary(paths: dict, rec: dict, config_name: str, size: int, resumed_from, epochs: int,
-                   precision: str, split_block: int) -> dict:
+                   precision: str, split_block: int, recipe: Recipe | None = None) -> dict:
     best = next((r for r in rec["history"] if r["epoch"] == rec["best_epoch"]), {})
     per_scale = {k[len("val_"):]: v for k, v in best.items() if k.startswith("val_output_") and k.endswith("_loss")}
     summary = {
         "config": config_name, "img_size": size, "precision": precision,
         "split_block": split_block, "best_epoch": rec["best_epoch"],
-        "best_val_loss": None if not np.isfinite(rec["best_val"]) else rec["best_val"],
+        "recipe": recipe.describe() if recipe is not None else {"name": "paper"},
+        "best_val_loss": best.get("val_loss"),
+        "best_val_metrics": {k: best[f"val_{k}"] for k in ("AP50", "mIoU", "mIoU_matched",
+                                                            "fitness") if f"val_{k}" in best},
         "best_val_per_scale": per_scale, "epochs_run": rec["epoch"], "max_epochs": epochs,
         "stopped_early": bool(rec["stopped"]), "resumed_from": resumed_from, "final_lr": rec["lr"],
         "paths": {k: str(v) for k, v in paths.items()},

@@ -39,6 +39,7 @@ class DetectionMatches:
         det_hit: ``(D,)`` bool, the detection is a TP of the thresholded assignment.
         det_voc_tp: ``(D,)`` bool, the detection is a TP of the VOC greedy (AP) matching.
         det_score: ``(D,)`` float detection scores.
+        det_voc_gt: ``(D,)`` int index of the GT box a VOC TP took, −1 for an FP.
     """
 
     gt_strict_iou: np.ndarray
@@ -47,6 +48,7 @@ class DetectionMatches:
     det_hit: np.ndarray
     det_voc_tp: np.ndarray
     det_score: np.ndarray
+    det_voc_gt: np.ndarray | None = None
 
 
 def match_detections(
@@ -73,6 +75,7 @@ def match_detections(
     n_gt, n_det = len(gt_frames), len(det_frames)
     strict, hit_iou = np.zeros(n_gt), np.zeros(n_gt)
     gt_hit, det_hit, voc_tp = np.zeros(n_gt, bool), np.zeros(n_det, bool), np.zeros(n_det, bool)
+    voc_gt = np.full(n_det, -1, dtype=np.int64)
     num_frames = int(max(gt_frames.max(initial=0), det_frames.max(initial=0)))
     for g, d in zip(frame_index(gt_frames, num_frames), frame_index(det_frames, num_frames),
                     strict=True):
@@ -96,7 +99,8 @@ def match_detections(
             if iou[k, j] >= threshold - _EPS and not taken[k]:
                 taken[k] = True
                 voc_tp[d[j]] = True
-    return DetectionMatches(strict, gt_hit, hit_iou, det_hit, voc_tp, det_scores)
+                voc_gt[d[j]] = g[k]
+    return DetectionMatches(strict, gt_hit, hit_iou, det_hit, voc_tp, det_scores, voc_gt)
 
 
 def average_precision(scores: np.ndarray, is_tp: np.ndarray, num_gt: int) -> float:
@@ -162,3 +166,34 @@ def per_distance(m: DetectionMatches, gt_distances: np.ndarray) -> dict[str, dic
     dist = np.asarray(gt_distances, dtype=float).reshape(-1)
     return {name: summarise(m, (dist >= lo) & (dist < hi), with_det_side=False)
             for name, (lo, hi) in DISTANCE_BANDS.items()}
+
+
+HEIGHT_BANDS: dict[str, tuple[float, float]] = {"<24": (0.0, 24.0), "24-64": (24.0, 64.0),
+                                                 ">=64": (64.0, np.inf)}
+"""Box-height bands in pixels of the source image, ``[low, high)``."""
+
+
+def per_height(m: DetectionMatches, gt_heights: np.ndarray, det_heights: np.ndarray
+               ) -> dict[str, dict]:
+    """Full scores (``mIoU, mIoU_matched, recall, precision, AP50`` …) per height band.
+
+    The matching is done once over all boxes (:func:`match_detections`); a band then
+    takes its GT boxes, the detections that matched one of them, and the unmatched
+    detections whose own height lies in the band. A detection that matched a GT box of
+    another band is left out (neither TP nor FP), as COCO's area ranges do.
+
+    Args:
+        gt_heights: ``(G,)`` px. det_heights: ``(D,)`` px.
+    """
+    if m.det_voc_gt is None:
+        raise ValueError("per_height needs matches from match_detections (det_voc_gt)")
+    gh = np.asarray(gt_heights, dtype=float).reshape(-1)
+    dh = np.asarray(det_heights, dtype=float).reshape(-1)
+    out = {}
+    for name, (lo, hi) in HEIGHT_BANDS.items():
+        gm = (gh >= lo) & (gh < hi)
+        matched = m.det_voc_gt >= 0
+        dm = np.where(matched, gm[np.clip(m.det_voc_gt, 0, None)] if len(gh) else False,
+                      (dh >= lo) & (dh < hi))
+        out[name] = summarise(m, gm, dm)
+    return out
