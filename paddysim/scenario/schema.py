@@ -57,6 +57,8 @@ ACTOR = {
     "hat": Field(bool, None),
     "posture": Field(str, None),
     "script": Field(("list", STEP), []),
+    # stop or step around the machine instead of walking through it (paddysim.world.yielding)
+    "yield": Field(bool, False),
 }
 SCHEMA = {
     "description": Field(str, ""),

@@ -14,6 +14,7 @@ import numpy as np
 from paddysim.camera import Camera, CameraConfig, Frame
 from paddysim.rng import stream
 from paddysim.scenario import Scenario
+from paddysim.world import yielding
 from paddysim.world.actor import Actor, make_actor
 from paddysim.world.body import KinematicBody
 from paddysim.world.bullet import (
@@ -96,6 +97,7 @@ class World:
             self.actors.append(make_actor(cid, spec["id"], spec["kind"], motion, looks_rng,
                                           reflect, overrides))
         self._by_id = {a.actor_id: a for a in self.actors}
+        self._yielding = {spec["id"] for spec in d["actors"] if spec.get("yield")}
         self._uid_to_actor = self._uid_lookup()
         cam = d["camera"]
         self.camera_cfg = CameraConfig(width=cam["width"], height=cam["height"],
@@ -182,8 +184,14 @@ class World:
         steer = self.follower.steer(self.machine.est_xy, self.machine.est_yaw,
                                     self.lateral_offset)
         self.machine.step(self.dt, speed, steer)
+        st = self.machine.state
         for actor in self.actors:
-            actor.step(self.dt, self._position_of)
+            if actor.actor_id in self._yielding:
+                before = (actor.motion.x, actor.motion.y)
+                actor.step(self.dt, self._position_of)
+                yielding.apply(actor, before, (st.x, st.y), st.yaw, self.dt)
+            else:
+                actor.step(self.dt, self._position_of)
         self.t += self.dt
 
     def sync(self, frustum: Frustum | None = None) -> None:
