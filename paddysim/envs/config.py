@@ -11,7 +11,7 @@ from __future__ import annotations
 from paddysim.pipeline import merge_config
 from perception.errors import InputError
 
-OBS_MODES = ("ground_truth", "tracks", "image")
+OBS_MODES = ("ground_truth", "tracks", "image", "pem")
 ACTION_KINDS = ("continuous", "discrete")
 
 
@@ -19,7 +19,7 @@ def default_config() -> dict:
     """Every environment setting with its default (units: m, s, m/s)."""
     return {
         "scenario": "crossing_farmer",  # a shipped name or the path of a scenario file
-        "obs": "ground_truth",  # ground_truth | tracks | image
+        "obs": "ground_truth",  # ground_truth | tracks | image | pem
         "action": "continuous",  # continuous: Box(speed, lateral offset); discrete: go/slow/stop
         "policy_frequency": None,  # Hz the agent acts at; None = the scenario's camera rate
         "max_obstacles": 4,  # K: obstacle rows in the feature observation
@@ -54,7 +54,9 @@ def default_config() -> dict:
             "speed": 1.0,  # m/s
         },
         # perception settings for obs="tracks" (see paddysim.pipeline.default_config); the
-        # detector defaults to the noisy oracle when the shipped YOLO weights are missing
+        # detector defaults to the noisy oracle when the shipped YOLO weights are missing.
+        # Key "pem": the perception error model file for obs="pem" (default: the shipped
+        # assets/pem/pem.json)
         "perception": None,
     }
 

@@ -17,6 +17,8 @@ from paddysim.envs.geometry import FRONT, REAR
 from paddysim.envs.randomize import jitter
 from paddysim.envs.reward import StepOutcome, is_collision, reward
 from paddysim.envs.step_aside import StepAside
+from paddysim.pem.model import PerceptionErrorModel
+from paddysim.pem.sampler import PemTracks
 from paddysim.rng import stream
 from paddysim.scenario import load_scenario
 from paddysim.world.world import World
@@ -132,8 +134,13 @@ class PaddyAvoidEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.dt}
         self.cruise_speed = min(float(data["transplanter"]["speed"]), cfg["v_max"])
         self._renders = self.obs_mode in ("tracks", "image") or render_mode == "rgb_array"
-        checked = perception_config(cfg["perception"])  # a bad key fails in every mode
+        user_perception = dict(cfg["perception"] or {})
+        pem_file = user_perception.pop("pem", None)
+        checked = perception_config(user_perception)  # a bad key fails in every mode
         self._perception_cfg = checked if self.obs_mode == "tracks" else None
+        self._pem_model = PerceptionErrorModel.load(pem_file) if self.obs_mode == "pem" \
+            else None
+        self._pem: PemTracks | None = None
         k = cfg["max_obstacles"]
         if cfg["action"] == "discrete":
             self.action_space = spaces.Discrete(len(DISCRETE_ACTIONS))
@@ -170,6 +177,9 @@ class PaddyAvoidEnv(gym.Env):
         if self._perception_cfg is not None:
             self.perception = perception_pipeline.PerceptionPipeline(self._perception_cfg,
                                                                      world_seed)
+        if self._pem_model is not None:
+            self._pem = PemTracks(self._pem_model, self.world.camera_cfg, self.dt,
+                                  stream(world_seed, "pem"))
         self._tracks.reset()
         if self._step_aside is not None:
             self._step_aside.reset()
@@ -258,6 +268,11 @@ class PaddyAvoidEnv(gym.Env):
             extra = {"tracks": list(result.tracks), "frame_truth": gts}
             h, w = frame.rgb.shape[:2]
             obstacles = self._tracks(result.tracks, st.xy, st.yaw, vel, w, h)
+        elif self.obs_mode == "pem":
+            tracks = self._pem(world)
+            extra = {"tracks": tracks, "frame_truth": None}
+            cam = world.camera_cfg
+            obstacles = self._tracks(tracks, st.xy, st.yaw, vel, cam.width, cam.height)
         else:
             obstacles = self._truth_features(world, vel)
         progress = self._progress_m() / self.config["goal_distance"]
