@@ -1,4 +1,5 @@
-"""Baseline policies for PaddyAvoid: ``always_go``, ``stop_if_in_path``, ``slow_down_by_ttc``.
+"""Baseline policies for PaddyAvoid: ``always_go``, ``stop_if_in_path``, ``slow_down_by_ttc``,
+``stop_until_clear``.
 
 A policy is a callable ``obs -> action`` with a ``reset()``; it reads only the observation
 (the ``obstacles`` / ``machine`` features), never ``info``, so the same policy runs on
@@ -15,6 +16,8 @@ zero offset, or discrete go / slow / stop).
   machine's front reaches it, or when it enters the lane if later);
   full speed above ``ttc_slow`` s, stop below ``ttc_stop`` s (or closer than ``min_gap`` m),
   linear in between.
+- ``stop_until_clear``: ``stop_if_in_path`` that remembers an obstacle that entered the
+  camera's blind zone and holds until it is seen leaving (see :class:`StopUntilClear`).
 """
 
 from __future__ import annotations
@@ -124,10 +127,73 @@ class SlowDownByTtc(Policy):
             else self.cruise
 
 
+class StopUntilClear(StopIfInPath):
+    """``stop_if_in_path`` with a memory of the blind zone.
+
+    An obstacle last seen in the lane within ``near`` m of the machine's front, and not seen
+    in the next step, is taken to have entered the blind zone: a *ghost* is kept at its last
+    position, moving with its last absolute velocity (machine frame, the machine's own motion
+    taken out). The machine holds while a ghost lies in the lane between the machine's rear
+    and ``near`` m ahead of its front. A ghost ends when an observed obstacle is within
+    ``match_radius`` m of it (seen again: the ordinary rule takes over), when it has moved out
+    of that zone (seen leaving, by dead reckoning), or after ``max_hold`` s.
+    """
+
+    def __init__(self, env, stop_distance: float = 6.0, resume_delay: float = 1.0,
+                 lane: float = LANE, near: float = 2.5, match_radius: float = 1.0,
+                 max_hold: float = 20.0) -> None:
+        super().__init__(env, stop_distance, resume_delay, lane)
+        self.near, self.match_radius, self.max_hold = near, match_radius, max_hold
+        self._ghosts: list[list[float]] = []  # [x, y, vx, vy, age s], machine frame, m, m/s
+        self._last = np.zeros((0, 4))
+
+    def reset(self) -> None:
+        super().reset()
+        self._ghosts = []
+        self._last = np.zeros((0, 4))
+
+    def _in_zone(self, x: float, y: float) -> bool:
+        return abs(y) < self.lane and REAR - 0.6 < x < FRONT + self.near
+
+    def ghosts(self) -> list[list[float]]:
+        """The ghosts held now: [x ahead, y left (m), vx, vy (m/s), age (s)]."""
+        return [g[:] for g in self._ghosts]
+
+    def speed(self, obs) -> float:
+        o = _present(obs)
+        speed = float(obs["machine"][0])
+        seen = o[:, 3:5]
+        # ghosts move with their own velocity; the machine's motion carries them back
+        for g in self._ghosts:
+            g[0] += (g[2] - speed) * self.dt
+            g[1] += g[3] * self.dt
+            g[4] += self.dt
+        # an obstacle near the front, in the lane, not seen again this step → a ghost
+        for x, y, vx, vy in self._last:
+            if not self._in_zone(x, y):
+                continue
+            if len(seen) and np.min(np.hypot(seen[:, 0] - x, seen[:, 1] - y)) \
+                    < self.match_radius + 0.5:
+                continue
+            self._ghosts.append([x + vx * self.dt, y + vy * self.dt, vx + speed, vy, 0.0])
+        self._ghosts = [g for g in self._ghosts if self._in_zone(g[0], g[1])
+                        and g[4] < self.max_hold
+                        and not (len(seen) and np.min(np.hypot(seen[:, 0] - g[0],
+                                                               seen[:, 1] - g[1]))
+                                 < self.match_radius)]
+        self._last = o[:, 3:7].copy()
+        v = super().speed(obs)
+        if self._ghosts:
+            self._clear_for = 0.0
+            return 0.0
+        return v
+
+
 POLICIES: dict[str, Callable] = {
     "always_go": AlwaysGo,
     "stop_if_in_path": StopIfInPath,
     "slow_down_by_ttc": SlowDownByTtc,
+    "stop_until_clear": StopUntilClear,
 }
 
 

@@ -1,0 +1,60 @@
+"""stop_until_clear: it holds while an obstacle that vanished in the blind zone may still be
+there, and goes again once it is seen leaving (again or by dead reckoning)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from paddysim.envs import policies
+from paddysim.envs.geometry import FRONT
+from paddysim.envs.paddy_avoid import PaddyAvoidEnv
+
+
+def _obs(rows, speed=0.0):
+    o = np.zeros((4, 11), np.float32)
+    for i, (x, y, vx) in enumerate(rows):
+        o[i, :7] = (1, 1, 0, x, y, vx, 0)
+    return {"obstacles": o, "machine": np.array([speed, 0.0, 0.1], np.float32)}
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = PaddyAvoidEnv(scenario="head_on_approach")
+    yield e
+    e.close()
+
+
+def test_holds_while_an_actor_sits_in_the_blind_zone(env):
+    sic, suc = policies.make("stop_if_in_path", env), policies.make("stop_until_clear", env)
+    steps = [_obs([(FRONT + 1.5, 0.0, 0.0)]), _obs([(FRONT + 0.8, 0.0, 0.0)])] + \
+        [_obs([])] * 100  # it sat down in the blind zone: no more tracks for 10 s
+    a = [sic.speed(o) for o in steps]
+    b = [suc.speed(o) for o in steps]
+    assert a[-1] == pytest.approx(sic.cruise)  # the memoryless rule drives on after 1 s
+    assert max(b[2:]) == 0.0 and len(suc.ghosts()) == 1
+
+
+def test_goes_when_the_ghost_walks_out_of_the_zone(env):
+    suc = policies.make("stop_until_clear", env)
+    steps = [_obs([(FRONT + 0.8, 0.0, -0.8)])] + [_obs([])] * 120
+    v = [suc.speed(o) for o in steps]
+    # 0.8 m/s through the front zone and the machine's length (~5 s), then 1 s resume delay
+    first_go = next(i for i, s in enumerate(v) if s > 0)
+    assert 50 <= first_go <= 75
+    assert not suc.ghosts()
+
+
+def test_seen_again_outside_the_lane_releases(env):
+    suc = policies.make("stop_until_clear", env)
+    steps = [_obs([(FRONT + 0.8, 0.0, 0.0)]), _obs([]), _obs([(FRONT + 0.8, 0.9, 0.0)])] + \
+        [_obs([(FRONT + 0.8, 2.5, 0.0)])] * 15  # it reappears beside the lane
+    v = [suc.speed(o) for o in steps]
+    assert v[1] == 0.0 and v[-1] == pytest.approx(suc.cruise)
+
+
+def test_far_track_loss_makes_no_ghost(env):
+    suc = policies.make("stop_until_clear", env)
+    suc.speed(_obs([(FRONT + 12.0, 0.0, 0.0)]))
+    suc.speed(_obs([]))
+    assert not suc.ghosts()
