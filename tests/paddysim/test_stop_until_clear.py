@@ -48,7 +48,8 @@ def test_goes_when_the_ghost_walks_out_of_the_zone(env):
 def test_seen_again_outside_the_lane_releases(env):
     suc = policies.make("stop_until_clear", env)
     steps = [_obs([(FRONT + 0.8, 0.0, 0.0)]), _obs([]), _obs([(FRONT + 0.8, 0.9, 0.0)])] + \
-        [_obs([(FRONT + 0.8, 2.5, 0.0)])] * 15  # it reappears beside the lane
+        [_obs([(FRONT + 0.8, y, 0.0)]) for y in np.arange(1.0, 2.6, 0.1)] + \
+        [_obs([(FRONT + 0.8, 2.5, 0.0)])] * 12  # it reappears and walks out of the lane
     v = [suc.speed(o) for o in steps]
     assert v[1] == 0.0 and v[-1] == pytest.approx(suc.cruise)
 
