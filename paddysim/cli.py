@@ -22,6 +22,8 @@ _COMMAND_MODULES = (
     "paddysim.commands.dataset",
     "paddysim.commands.eval_policy",
     "paddysim.commands.sweep",
+    "paddysim.commands.pem",
+    "paddysim.commands.train_policy",
 )
 
 

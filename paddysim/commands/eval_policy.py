@@ -15,7 +15,7 @@ import sys
 from paddysim.commands.run import parse_value
 from perception.errors import InputError
 
-OBS = ("ground_truth", "tracks", "image")
+OBS = ("ground_truth", "tracks", "image", "pem")
 
 
 def _count(text: str) -> int:
@@ -31,7 +31,8 @@ def _count(text: str) -> int:
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("eval-policy", help="score a baseline avoidance policy "
                               "(collision rate, perception gap)")
-    p.add_argument("name", help="always_go, stop_if_in_path or slow_down_by_ttc")
+    p.add_argument("name", help="a baseline (always_go, stop_if_in_path, slow_down_by_ttc, "
+                   "stop_until_clear) or a trained policy file (DIR/policy.zip)")
     p.add_argument("--scenario", required=True, help="a shipped scenario name or a file")
     p.add_argument("--episodes", type=_count, default=10, help="episodes per mode (10)")
     p.add_argument("--obs", choices=OBS, default="ground_truth", help="observation mode")
@@ -54,6 +55,7 @@ def env_config(args: argparse.Namespace) -> dict:
 
     config = default_config()
     config["perception"] = perception_config(None)
+    config["perception"]["pem"] = None  # obs="pem": the model file (None: the shipped one)
     config["scenario"] = args.scenario
     for item in args.settings:
         key, sep, value = item.partition("=")
@@ -70,15 +72,24 @@ def main(args: argparse.Namespace) -> int:
     from paddysim.fileio import write_json_atomic
     from paddysim.scenario import load_scenario
 
-    if args.name not in policies.POLICIES:
+    if args.name.endswith(".zip"):
+        from paddysim.rl.saved import read_meta
+
+        meta = read_meta(args.name)  # not a policy zip: a clear error before any episode
+        if meta.get("config", {}).get("action"):
+            args.settings = [f"action={meta['config']['action']}", *args.settings]
+    elif args.name not in policies.POLICIES:
         raise InputError(f"unknown policy {args.name!r}; the baselines are: "
                          f"{', '.join(policies.POLICIES)}")
     if args.seed < 0:
         raise InputError("--seed must be 0 or more")
-    if args.name != "always_go" and args.obs == "image":
+    if args.name != "always_go" and args.obs == "image" and not args.name.endswith(".zip"):
         raise InputError(f"policy {args.name} reads obstacle features; --obs image needs a "
                          "policy of your own (use ground_truth or tracks)")
-    load_scenario(args.scenario)  # a bad name or file fails here, before any episode
+    from paddysim.envs import family
+
+    if family.parse(args.scenario) is None:
+        load_scenario(args.scenario)  # a bad name or file fails here, before any episode
     config = env_config(args)
     modes = [args.obs]
     if not args.no_gap and args.obs != "image":

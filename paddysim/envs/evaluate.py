@@ -65,7 +65,12 @@ def evaluate_mode(policy_name: str, obs: str, episodes: int, first_seed: int = 0
     """Summary of ``episodes`` episodes of one policy in one observation mode."""
     env = PaddyAvoidEnv(config=config, obs=obs)
     try:
-        policy = policies.make(policy_name, env)
+        if policy_name.endswith(".zip"):
+            from paddysim.rl.saved import SavedPolicy
+
+            policy = SavedPolicy(env, policy_name)
+        else:
+            policy = policies.make(policy_name, env)
         results = []
         for i in range(episodes):
             results.append(run_episode(env, policy, first_seed + i))

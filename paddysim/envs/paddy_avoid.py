@@ -11,6 +11,7 @@ from gymnasium import spaces
 
 from paddysim import groundtruth
 from paddysim import pipeline as perception_pipeline
+from paddysim.envs import family
 from paddysim.envs import observation as ob
 from paddysim.envs.config import merge
 from paddysim.envs.geometry import FRONT, REAR
@@ -20,7 +21,7 @@ from paddysim.envs.step_aside import StepAside
 from paddysim.pem.model import PerceptionErrorModel
 from paddysim.pem.sampler import PemTracks
 from paddysim.rng import stream
-from paddysim.scenario import load_scenario
+from paddysim.scenario import Scenario, load_scenario
 from paddysim.world.world import World
 from perception.errors import InputError
 
@@ -123,7 +124,9 @@ class PaddyAvoidEnv(gym.Env):
                              f"{', '.join(self.metadata['render_modes'])}")
         self.render_mode = render_mode
         self.obs_mode = cfg["obs"]
-        base = load_scenario(cfg["scenario"])
+        self._family = family.parse(cfg["scenario"])
+        base = family.base_scenario(cfg["scenario"]) if self._family else \
+            load_scenario(cfg["scenario"])
         size = tuple(cfg["image_size"]) if self.obs_mode == "image" else None
         self._scenario = base.with_overrides(size=size, reflections=cfg["reflections"])
         data = self._scenario.data
@@ -166,7 +169,13 @@ class PaddyAvoidEnv(gym.Env):
         super().reset(seed=seed)
         world_seed = int(self.np_random.integers(0, 2**31 - 1))
         scenario = self._scenario.with_overrides(seed=world_seed)
-        if self.config["randomize"]["enabled"]:
+        if self._family is not None:  # a fresh scenario from the family's split
+            name, split = self._family
+            drawn = family.draw(self.config["scenario"], family.split_seed(world_seed, split))
+            data = scenario.data
+            data["actors"] = drawn.data["actors"]
+            scenario = Scenario(scenario.name, scenario.source, data)
+        elif self.config["randomize"]["enabled"]:
             scenario = jitter(scenario, stream(world_seed, "env-randomize"),
                               self.config["randomize"])
         if self.world is not None:

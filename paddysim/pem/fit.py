@@ -230,6 +230,7 @@ def fit(paths: list[str | Path], min_iou: float = MATCH_IOU, max_age_frames: int
         },
         "blind_zone": {"range_m": zone,
                        "ahead_of_front_m": round(max(zone - CAMERA_BEHIND_FRONT, 0.0), 3),
-                       "rule": "largest range below which every range bin with data is "
-                               "tracked in under half of its frames"},
+                       "rule": "upper edge of the farthest range bin (m from the camera) "
+                               "that, with every nearer bin with data, is tracked in under "
+                               "half of its frames; out of view is blind too"},
     }

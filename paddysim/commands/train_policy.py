@@ -1,0 +1,78 @@
+"""`paddysim train-policy --algo ppo --obs pem|ground_truth --scenarios A,B --steps N --out
+DIR [--resume] [--set KEY=VALUE]…`: train an avoidance policy (stable-baselines3, the
+optional extra ``paddysim[rl]``); evaluate it with ``paddysim eval-policy DIR/policy.zip``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from perception.errors import InputError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("train-policy", help="train an avoidance policy (PPO)")
+    p.add_argument("--algo", choices=["ppo"], default="ppo")
+    p.add_argument("--obs", choices=["pem", "ground_truth"], default="pem")
+    p.add_argument("--scenarios", default="encounters:train",
+                   help="comma-separated scenario names, files or families (one env each)")
+    p.add_argument("--steps", type=int, default=100_000, help="agent steps in all")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--checkpoint-every", type=int, default=10_000)
+    p.add_argument("--resume", action="store_true", help="go on from DIR's newest checkpoint")
+    p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                   help="env setting, e.g. action=discrete or perception.pem=FILE")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    from paddysim import pipeline
+    from paddysim.commands.run import parse_value
+    from paddysim.envs import family
+    from paddysim.envs.config import merge
+    from paddysim.scenario import load_scenario
+
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        raise InputError("train-policy needs stable-baselines3: pip install 'paddysim[rl]'"
+                         ) from None
+    if args.steps < 1 or args.checkpoint_every < 1:
+        raise InputError("--steps and --checkpoint-every must be 1 or more")
+    scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
+    if not scenarios:
+        raise InputError("--scenarios: give at least one scenario")
+    for s in scenarios:
+        if family.parse(s) is None:
+            load_scenario(s)
+    config = {"perception": {"pem": None}}
+    for item in args.settings:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise InputError(f"--set {item!r}: expected KEY=VALUE")
+        key = key.strip()
+        if key in ("obs", "scenario"):
+            raise InputError(f"--set {key}: use --obs / --scenarios instead")
+        if key.startswith("perception."):
+            config["perception"][key.split(".", 1)[1]] = parse_value(value)
+        else:
+            full = merge(None)
+            pipeline.set_dotted(full, key, parse_value(value))  # checks the key exists
+            node, parts = config, key.split(".")
+            for k in parts[:-1]:
+                node = node.setdefault(k, {})
+            node[parts[-1]] = parse_value(value)
+    merge(config, scenario=scenarios[0], obs=args.obs)  # bad values fail before training
+    from paddysim.rl.train import train
+
+    summary = train(Path(args.out), scenarios, args.obs, args.steps, config, args.seed,
+                    args.checkpoint_every, args.resume,
+                    progress=not args.quiet and sys.stderr.isatty())
+    print(f"{summary['steps']} steps in {summary['wall_s']} s ({summary['steps_per_s']} "
+          f"steps/s), {summary['episodes']} episodes; last 50: {summary['last_50_episodes']}")
+    print(f"policy: {Path(args.out) / 'policy.zip'}  curve: "
+          f"{Path(args.out) / 'learning_curve.png'}")
+    return 0
