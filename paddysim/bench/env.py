@@ -7,6 +7,8 @@
   (wall-clock rates there count other processes' time slices). Goal: >= 2,000 steps/s.
 - ``sync`` / ``async``: ``gymnasium.vector.SyncVectorEnv`` and ``AsyncVectorEnv`` with 2
   envs (autoreset included), total env steps per second, and the scaling over ``single``.
+- ``pem``: as ``single`` with ``obs="pem"`` (tracks-like observations sampled through the
+  shipped perception error model). Goal: >= 1,500 steps/s.
 - ``tracks``: one env with ``obs="tracks"`` (rendering, detector, deep SORT), for scale.
 """
 
@@ -22,6 +24,7 @@ import numpy as np
 from paddysim.bench.common import emit, machine
 
 GOAL_STEPS_PER_S = 2000.0
+GOAL_PEM_STEPS_PER_S = 1500.0
 SCENARIO = "crossing_farmer"
 
 
@@ -31,8 +34,8 @@ def _make(obs: str = "ground_truth"):
     return PaddyAvoidEnv(scenario=SCENARIO, obs=obs)
 
 
-def single(steps: int) -> dict:
-    env = _make()
+def single(steps: int, obs: str = "ground_truth") -> dict:
+    env = _make(obs)
     action = np.array([env.cruise_speed, 0.0], np.float32)
     step_time, step_cpu, resets, reset_times = 0.0, 0.0, 0, []
     env.reset(seed=0)
@@ -95,6 +98,7 @@ def main(args: argparse.Namespace) -> int:
         os.sched_setaffinity(0, {cpus[-1]})
     try:
         one = single(steps)
+        pem = single(steps, "pem")
     finally:
         if cpus:
             os.sched_setaffinity(0, set(cpus))
@@ -108,6 +112,8 @@ def main(args: argparse.Namespace) -> int:
         "benchmark": "env",
         "scenario": SCENARIO,
         "single": one,
+        "pem": {**pem, "goal_steps_per_s": GOAL_PEM_STEPS_PER_S,
+                "met": pem["steps_per_s"] >= GOAL_PEM_STEPS_PER_S},
         "sync_2": sync,
         "async_2": asyn,
         "scaling": {"sync_over_single": round(sync["steps_per_s"] / one["steps_per_s"], 3),
