@@ -16,6 +16,7 @@ import numpy as np
 from perception.tracking import linear_assignment as la
 from perception.tracking.config import TrackerConfig, pin_blas
 from perception.tracking.detection import Detections, xyxy_to_tlwh
+from perception.tracking.ego_motion import check_transform, warp_xyah_states
 from perception.tracking.ground_projection import CameraModel
 from perception.tracking.iou_matching import iou_cost
 from perception.tracking.kalman_blocks import BlockKalmanFilter, blocks_to_full
@@ -50,6 +51,7 @@ class Tracker:
         self._mean = np.zeros((0, 8))
         self._cov = np.zeros((0, 4, 4))  # covariance blocks (see kalman_blocks)
         self._next_id = 1
+        self._scores = np.zeros(0)
 
     # ------------------------------------------------------------------ public API
     def update(
@@ -107,6 +109,7 @@ class Tracker:
         keep = select_detections(
             tlwh, scores, cfg.min_confidence, cfg.nms_max_overlap, cfg.min_detection_height
         )
+        self._scores = scores[keep]  # (variants read them, e.g. StrongSORT's NSA update)
         self.predict()
         classes = classes[keep]
         if classes.dtype != np.int64:
@@ -137,6 +140,11 @@ class Tracker:
         """This frame's output tracks (confirmed, missed at most this frame)."""
         camera = camera if camera is not None else self.config.camera
         return frame_outputs(self.tracks, self._mean, camera)
+
+    def apply_ego_motion(self, transform: np.ndarray) -> None:
+        """Move every track's state through the ``(3, 3)`` image transform from the last
+        frame to the next (call before that frame's :meth:`update`; see ``ego_motion``)."""
+        self._mean = warp_xyah_states(self._mean, check_transform(transform))
 
     def state_of(self, index: int) -> tuple[np.ndarray, np.ndarray]:
         """Kalman mean ``(8,)`` and covariance ``(8, 8)`` of ``tracks[index]`` (copies)."""
@@ -240,8 +248,8 @@ class Tracker:
                 cost = self.metric.distance(feats, ids, inside, fill=la.INFTY_COST)
         else:
             cost = np.zeros((len(confirmed), n))
-        matches_a, unmatched_a, unmatched_dets = la.matching_cascade(
-            cost, threshold, cfg.max_age, confirmed, since, range(n)
+        matches_a, unmatched_a, unmatched_dets = self._first_stage(
+            cost, threshold, confirmed, since, n
         )
         candidates = unconfirmed + [k for k in unmatched_a if tracks[k].time_since_update == 1]
         if not candidates:
@@ -261,6 +269,12 @@ class Tracker:
         )
         unmatched_tracks = list(set(unmatched_a + unmatched_b))
         return matches_a + matches_b, unmatched_tracks, unmatched_dets
+
+    def _first_stage(
+        self, cost: np.ndarray, threshold: float, confirmed: list[int], since: list[int], n: int
+    ) -> tuple[list[la.Match], list[int], list[int]]:
+        """Confirmed tracks × detections by ``cost``: the reference's matching cascade."""
+        return la.matching_cascade(cost, threshold, self.config.max_age, confirmed, since, range(n))
 
     def _initiate(
         self, cls: list[int], xyah: np.ndarray, feats: np.ndarray, index: list[int]
