@@ -30,6 +30,7 @@ class InlinePerception:
         self.pipeline = pipeline
         self.kind, self.tracker = pipeline.kind, pipeline.tracker
         self.encoder_name = pipeline.encoder_name
+        self.tracker_kind = pipeline.config["tracker"]["kind"]
 
     def submit(self, frame: Frame, gts: list) -> list[tuple]:
         return [(frame, gts, self.pipeline(frame, gts))]
@@ -83,6 +84,7 @@ class OverlappedPerception:
             raise InputError(payload)
         self.kind, has_tracker, self.encoder_name = payload
         self.tracker = has_tracker or None
+        self.tracker_kind = config["tracker"]["kind"]
         self._pending: deque[tuple] = deque()
         self._timing: dict[str, float] = {}
 

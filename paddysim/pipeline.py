@@ -14,13 +14,22 @@ from dataclasses import fields
 from pathlib import Path
 
 from paddysim.camera import Frame
+from paddysim.ego_motion import EgoMotion
 from paddysim.oracle import OracleConfig, OracleDetector
 from paddysim.rng import stream
 from paddysim.runner import FrameResult
 from perception import assets
 from perception.errors import InputError
 from perception.stack import PerceptionStack
+from perception.tracking.registry import build_tracker, uses_appearance
 
+# Variant settings (perception.tracking.registry); None = the variant's own default:
+# lambda_motion (deepsort 0, strongsort 0.02), high_confidence / new_track_confidence
+# (bytetrack 0.6 / 0.7; sort starts tracks from min_confidence), ema_alpha, nsa, cascade
+# (strongsort 0.9, true, false).
+VARIANT_SETTINGS = {"lambda_motion": None, "high_confidence": None,
+                    "new_track_confidence": None, "ema_alpha": None, "nsa": None,
+                    "cascade": None}
 DEFAULT_WEIGHTS = assets.DETECTOR_WEIGHTS
 DEFAULT_ENCODER = assets.ENCODER_WEIGHTS
 
@@ -35,7 +44,7 @@ def default_config() -> dict:
         "tracker": {"kind": "deepsort", "min_confidence": 0.3, "max_cosine_distance": 0.2,
                     "nn_budget": 100, "max_age": 30, "n_init": 3, "max_iou_distance": 0.7,
                     "nms_max_overlap": 1.0, "min_detection_height": 0.0,
-                    "lambda_motion": 0.0},
+                    "ego_motion": False, **VARIANT_SETTINGS},
     }
 
 
@@ -97,18 +106,14 @@ class PerceptionPipeline:
         else:
             raise InputError(f"detector.kind: {self.kind!r} is not one of yolo, oracle")
         trk = config["tracker"]
-        tracker, encoder = None, None
-        if trk["kind"] == "deepsort":
-            from perception.tracking import Tracker, TrackerConfig
-
-            params = {k: v for k, v in trk.items() if k != "kind"}
-            try:
-                tracker = Tracker(TrackerConfig(**params))
-            except (TypeError, ValueError) as err:
-                raise InputError(f"tracker settings: {err}") from None
-            encoder = self._encoder(config["encoder"])
-        elif trk["kind"] != "none":
-            raise InputError(f"tracker.kind: {trk['kind']!r} is not one of deepsort, none")
+        params = {k: v for k, v in trk.items() if k not in ("kind", "ego_motion")}
+        try:
+            tracker = build_tracker(str(trk["kind"]), params)
+        except ValueError as err:
+            raise InputError(str(err)) from None
+        encoder = self._encoder(config["encoder"]) \
+            if tracker is not None and uses_appearance(trk["kind"]) else None
+        self.ego_motion = EgoMotion() if trk["ego_motion"] and tracker is not None else None
         self.encoder = encoder
         self.tracker = tracker
         self.stack = PerceptionStack(detect, encoder, tracker)
@@ -134,7 +139,8 @@ class PerceptionPipeline:
 
     @property
     def encoder_name(self) -> str:
-        if self.tracker is None:
+        if self.tracker is None or self.encoder is None and not \
+                uses_appearance(self.config["tracker"]["kind"]):
             return "none"
         return "constant" if self.encoder is None else type(self.encoder).__name__
 
@@ -144,6 +150,8 @@ class PerceptionPipeline:
         given = None
         if self.kind == "oracle":
             given = self.oracle(frame.rgb.shape[1], frame.rgb.shape[0], gts)
+        if self.ego_motion is not None:
+            self.tracker.apply_ego_motion(self.ego_motion(frame))
         dets, tracks = self.stack.step(frame.rgb, given,
                                        camera=CameraModel(frame.K, frame.world_from_camera))
         return FrameResult(dets, tracks)

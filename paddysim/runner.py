@@ -177,7 +177,8 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
         report["timing"].update(stage.timing_ms())
         report["timing"]["overlapped"] = not isinstance(stage, InlinePerception)
         report["perception"] = {"detector": stage.kind, "encoder": stage.encoder_name,
-                                "tracker": "deepsort" if stage.tracker else "none"}
+                                "tracker": getattr(stage, "tracker_kind", "deepsort")
+                                if stage.tracker else "none"}
         scores = score_run(recorder, options.min_visibility, options.min_height,
                            with_tracks=stage.tracker is not None)
         report.update(scores)

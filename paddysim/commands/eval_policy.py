@@ -14,6 +14,7 @@ import sys
 
 from paddysim.commands.run import parse_value
 from perception.errors import InputError
+from perception.tracking.registry import BUILTIN_TRACKERS
 
 OBS = ("ground_truth", "tracks", "image")
 
@@ -41,6 +42,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="env setting, e.g. step_aside.enabled=true, action=discrete or "
                         "perception.oracle.miss_rate=0.2")
+    p.add_argument("--tracker", choices=list(BUILTIN_TRACKERS), default=None,
+                   help="tracker variant for --obs tracks (default: the env's, deepsort)")
     p.add_argument("--json", dest="json_out", default=None, help="also write the JSON here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
@@ -55,6 +58,8 @@ def env_config(args: argparse.Namespace) -> dict:
     config = default_config()
     config["perception"] = perception_config(None)
     config["scenario"] = args.scenario
+    if getattr(args, "tracker", None):
+        config["perception"]["tracker"]["kind"] = args.tracker
     for item in args.settings:
         key, sep, value = item.partition("=")
         if not sep:

@@ -9,6 +9,7 @@ from pathlib import Path
 from paddysim import pipeline, runner
 from paddysim.scenario import load_scenario
 from perception.errors import InputError
+from perception.tracking.registry import BUILTIN_TRACKERS
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -42,7 +43,8 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--detector", choices=["yolo", "oracle"], default="yolo",
                    help="yolo (trained weights) or oracle (ground truth + configured noise)")
     p.add_argument("--weights", default=None, help="detector weights (default: shipped)")
-    p.add_argument("--tracker", choices=["deepsort", "none"], default="deepsort")
+    p.add_argument("--tracker", choices=list(BUILTIN_TRACKERS), default="deepsort",
+                   help="tracker variant (perception.tracking.registry); = --set tracker.kind")
     p.add_argument("--encoder", choices=["auto", "cnn", "histogram", "constant"], default="auto",
                    help="appearance descriptor for deep SORT (auto: shipped CNN if present)")
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",

@@ -14,6 +14,7 @@ from paddysim import runner, suite
 from paddysim.commands.run import perception_config
 from paddysim.scenario import available, load_scenario
 from perception.errors import InputError
+from perception.tracking.registry import BUILTIN_TRACKERS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -26,10 +27,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--video", action="store_true", help="write videos (off by default)")
     p.add_argument("--detector", choices=["yolo", "oracle"], default="yolo")
     p.add_argument("--weights", default=None)
-    p.add_argument("--tracker", choices=["deepsort", "none"], default="deepsort")
+    p.add_argument("--tracker", choices=list(BUILTIN_TRACKERS), default="deepsort",
+                   help="tracker variant (perception.tracking.registry); = --set tracker.kind")
     p.add_argument("--encoder", choices=["auto", "cnn", "histogram", "constant"],
                    default="auto")
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--compare", default=None, metavar="KEY=v1,v2,...",
+                   help="run the scenarios under each value of one --set key and write one "
+                        "table scenario x setting (compare.md, compare.json)")
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=main)
 
@@ -47,11 +52,17 @@ def select(args: argparse.Namespace) -> list:
 def main(args: argparse.Namespace) -> int:
     scenarios = select(args)
     config = perception_config(args)
+    if args.compare:  # bad input before any run
+        from paddysim.compare import parse_compare
+
+        parse_compare(args.compare, config)
     out = Path(args.out) if args.out else \
         Path("runs") / f"suite-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)
     options = runner.RunOptions(video=args.video, draw_gt=False, plots=True,
                                 progress=False if args.quiet else None)
+    if args.compare:
+        return _compare(args, scenarios, out, config, options)
     results = suite.run_suite(scenarios, out, config, options)
     suite.write_outputs(results, out, Path(args.junit) if args.junit else None)
     print(suite.table(results))
@@ -60,3 +71,16 @@ def main(args: argparse.Namespace) -> int:
         print(f"FAILED {line}")
     print(f"summary: {out / 'summary.md'}")
     return 1 if fails else 0
+
+
+def _compare(args: argparse.Namespace, scenarios: list, out: Path, config: dict,
+             options: runner.RunOptions) -> int:
+    """``--compare``: exit 0, or 1 when a scenario crashed (expectations are reported in
+    the per-setting summaries, not gated: they are the default tracker's)."""
+    from paddysim import compare
+
+    key, values = compare.parse_compare(args.compare, config)
+    data = compare.run_compare(scenarios, out, config, options, key, values)
+    print(compare.markdown(data))
+    print(f"comparison: {out / 'compare.md'}")
+    return 1 if any(t["errors"] for t in data["totals"]) else 0

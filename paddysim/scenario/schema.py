@@ -70,7 +70,9 @@ SCHEMA = {
         "hfov_deg": Field(float, 62.0, minimum=10, maximum=150),
         "mount_height": Field(float, 1.3, minimum=0.3, maximum=5),
         "pitch_deg": Field(float, 12.0, minimum=-30, maximum=80),
-        "rate": Field(float, 10.0, minimum=0.5, maximum=60)}),
+        "rate": Field(float, 10.0, minimum=0.5, maximum=60),
+        "jitter_pitch_deg": Field(float, 0.0, minimum=0, maximum=10),
+        "jitter_roll_deg": Field(float, 0.0, minimum=0, maximum=10)}),
     "field": Field({
         "size": Field("vec2", [60.0, 60.0]),
         "turbidity": Field(float, 0.55, minimum=0, maximum=1),

@@ -27,6 +27,7 @@ from paddysim.world.bullet import (
 from paddysim.world.field import Field, FieldConfig
 from paddysim.world.frustum import Frustum
 from paddysim.world.gps import RtkGps
+from paddysim.world.jitter import CameraJitter
 from paddysim.world.motion import Motion
 from paddysim.world.path import PurePursuit, boustrophedon
 from paddysim.world.transplanter import WHEELBASE, Transplanter, VehicleState, build_parts
@@ -104,6 +105,8 @@ class World:
         self.camera = Camera(cid, self.session.renderer, self.camera_cfg, self.field.water_uid,
                              ripples=bool(fd["ripples"]) and reflect,
                              light_direction=tuple(d["sun"]["direction"])) if render else None
+        self.jitter = CameraJitter(cam["jitter_pitch_deg"], cam["jitter_roll_deg"],
+                                   stream(seed, "camera-jitter"))
         self.frame_index = 0
         self.collided = False
 
@@ -197,7 +200,10 @@ class World:
 
     def camera_pose(self) -> np.ndarray:
         assert self.camera is not None
-        return self.camera.pose(self.machine.state.xy, self.machine.state.yaw)
+        pose = self.camera.pose(self.machine.state.xy, self.machine.state.yaw)
+        if self.jitter.active:
+            pose[:3, :3] = pose[:3, :3] @ self.jitter.rotation(self.t)
+        return pose
 
     def render(self) -> Frame:
         """Sync the bodies and render the camera frame for the current time."""

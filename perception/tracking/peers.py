@@ -26,8 +26,8 @@ PEER_KINDS = ("sort", "bytetrack")
 def peer_status() -> tuple[bool, str]:
     """Whether the peer imports, and a note (its version, or why not and how to fix)."""
     try:
-        import trackers  # noqa: F401
         import supervision  # noqa: F401
+        import trackers  # noqa: F401
     except Exception as err:  # noqa: BLE001 - any import failure means "skipped"
         return False, (f"trackers not importable ({type(err).__name__}: {err}); install "
                        "the test-only extra: pip install --no-deps trackers==2.6.1 "
