@@ -1,0 +1,28 @@
+description: Two farmers of one height, both in hats, cross each other's path, turn and cross back.
+seed: 47
+duration: 20.0
+tags: [identity]
+transplanter: {speed: 0.3, start_pass: 8, start_along: 8.0}
+actors:
+  - kind: farmer
+    height: 1.7
+    hat: true
+    start: [12.0, 4.5]
+    heading: -90
+    script:
+      - walk_to: [12.0, -3.5]
+        speed: 0.8
+      - turn_to: 90
+      - walk_to: [12.0, 4.5]
+        speed: 0.8
+  - kind: farmer
+    height: 1.7
+    hat: true
+    start: [14.5, -4.5]
+    heading: 90
+    script:
+      - walk_to: [14.5, 3.5]
+        speed: 0.8
+      - turn_to: -90
+      - walk_to: [14.5, -4.5]
+        speed: 0.8

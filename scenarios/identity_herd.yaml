@@ -1,0 +1,22 @@
+description: A herd of three water buffaloes crosses ahead of the machine close together, the two behind following the leader.
+seed: 43
+duration: 16.0
+tags: [identity]
+transplanter: {speed: 0.4, start_pass: 8, start_along: 8.0}
+actors:
+  - kind: buffalo
+    start: [15.0, -9.0]
+    heading: 90
+    script:
+      - walk_to: [15.0, 8.0]
+        speed: 0.8
+  - kind: buffalo
+    start: [17.0, -11.5]
+    heading: 90
+    script:
+      - follow: {actor: 1, distance: 3.0, speed: 0.85}
+  - kind: buffalo
+    start: [13.5, -13.0]
+    heading: 90
+    script:
+      - follow: {actor: 2, distance: 3.0, speed: 0.85}
