@@ -51,6 +51,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=_D.lambda_motion,
         help="Eq. 7 weight of the Mahalanobis distance (0 = reference)",
     )
+    p.add_argument(
+        "--tracker",
+        default="deepsort",
+        help="variant: deepsort (default, the reference), sort, bytetrack, strongsort",
+    )
+    p.add_argument(
+        "--ego-motion",
+        default=None,
+        metavar="FILE",
+        help="per-frame 3x3 image transforms 'frame,h11,...,h33' (ego-motion compensation)",
+    )
     p.set_defaults(func=_track)
 
     t = subparsers.add_parser(
@@ -90,7 +101,30 @@ def _track(args: argparse.Namespace) -> int:
         )
     except ValueError as err:
         raise InputError(f"bad tracker option: {err}.") from None
-    track_file(args.dets, args.out, config)
+    tracker = None
+    if args.tracker != "deepsort":
+        from dataclasses import asdict
+
+        from perception.tracking.registry import BUILTIN_TRACKERS, build_tracker
+
+        if args.tracker not in BUILTIN_TRACKERS or args.tracker == "none":
+            raise InputError(
+                f"--tracker {args.tracker!r}: expected one of deepsort, sort, bytetrack, "
+                "strongsort."
+            )
+        params = {k: v for k, v in asdict(config).items() if k not in ("camera", "lambda_motion")}
+        if args.lambda_motion != _D.lambda_motion:
+            params["lambda_motion"] = args.lambda_motion
+        try:
+            tracker = build_tracker(args.tracker, params)
+        except ValueError as err:
+            raise InputError(f"bad tracker option: {err}.") from None
+    transforms = None
+    if args.ego_motion:
+        from perception.tracking.ego_motion import read_transforms
+
+        transforms = read_transforms(args.ego_motion)
+    track_file(args.dets, args.out, config, tracker, transforms)
     return 0
 
 

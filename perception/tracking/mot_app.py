@@ -12,7 +12,10 @@ from perception.tracking.tracker import Tracker
 
 
 def track_detections(
-    detections: np.ndarray, config: TrackerConfig | None = None
+    detections: np.ndarray,
+    config: TrackerConfig | None = None,
+    tracker=None,
+    transforms: dict[int, np.ndarray] | None = None,
 ) -> list[tuple[int, int, float, float, float, float]]:
     """Run the tracker over every frame from the first to the last of ``detections``.
 
@@ -20,11 +23,14 @@ def track_detections(
         detections: ``(rows, 10 + D)`` ``frame, id, x, y, w, h, conf, x, y, z, features…``
             sorted by frame; ``D = 0`` uses a constant descriptor.
         config: tracker parameters (default: the reference application's).
+        tracker: a tracker of ``perception.tracking.registry`` instead (``config`` unused).
+        transforms: ``{frame: (3, 3)}`` ego-motion transforms from the frame before
+            (``perception.tracking.ego_motion``), applied before each frame's update.
 
     Returns:
         ``(frame, id, x, y, w, h)`` per output track and frame, in output order.
     """
-    tracker = Tracker(config)
+    tracker = tracker if tracker is not None else Tracker(config)
     if len(detections) == 0:
         return []
     frames = detections[:, 0].astype(np.int64)
@@ -35,6 +41,8 @@ def track_detections(
     for k, frame in enumerate(range(first, last + 1)):
         a, b = int(bounds[k]), int(bounds[k + 1])
         rows = detections[a:b]
+        if transforms and frame in transforms:
+            tracker.apply_ego_motion(transforms[frame])
         out = tracker.update_tlwh(
             rows[:, 2:6],
             rows[:, 6],
@@ -46,9 +54,13 @@ def track_detections(
 
 
 def track_file(
-    det_path: str | os.PathLike, out_path: str | os.PathLike, config: TrackerConfig | None = None
+    det_path: str | os.PathLike,
+    out_path: str | os.PathLike,
+    config: TrackerConfig | None = None,
+    tracker=None,
+    transforms: dict[int, np.ndarray] | None = None,
 ) -> int:
     """Track a detection file and write the hypotheses atomically; returns the row count."""
-    results = track_detections(read_detections(det_path), config)
+    results = track_detections(read_detections(det_path), config, tracker, transforms)
     atomic_write_text(out_path, format_hypotheses(results))
     return len(results)
