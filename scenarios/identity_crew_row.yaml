@@ -40,3 +40,10 @@ actors:
         for: 3.0
       - walk_to: [13.0, 0.0]
         speed: 0.4
+# regression gates with the shipped detector and the default tracker (deepsort), measured
+# 2026-12-15 (IDSW 4, IDF1 0.817, mIoU 0.702) minus a margin; the issue's goal
+# (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
+expect:
+  detection.mIoU: {min: 0.65}
+  tracking.IDF1: {min: 0.76}
+  tracking.IDSW: {max: 6}

@@ -26,3 +26,10 @@ actors:
       - turn_to: -90
       - walk_to: [14.5, -4.5]
         speed: 0.8
+# regression gates with the shipped detector and the default tracker (deepsort), measured
+# 2026-12-15 (IDSW 4, IDF1 0.540, mIoU 0.660) minus a margin; the issue's goal
+# (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
+expect:
+  detection.mIoU: {min: 0.61}
+  tracking.IDF1: {min: 0.49}
+  tracking.IDSW: {max: 6}

@@ -20,3 +20,10 @@ actors:
     heading: 90
     script:
       - follow: {actor: 2, distance: 3.0, speed: 0.85}
+# regression gates with the shipped detector and the default tracker (deepsort), measured
+# 2026-12-15 (IDSW 7, IDF1 0.643, mIoU 0.759) minus a margin; the issue's goal
+# (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
+expect:
+  detection.mIoU: {min: 0.70}
+  tracking.IDF1: {min: 0.59}
+  tracking.IDSW: {max: 9}
