@@ -1,0 +1,49 @@
+description: A crew of three farmers of one height, all in hats, works along a row ahead, bending and moving together.
+seed: 41
+duration: 16.0
+tags: [identity]
+transplanter: {speed: 0.3, start_pass: 8, start_along: 8.0}
+actors:
+  - kind: farmer
+    height: 1.68
+    hat: true
+    start: [13.0, -3.0]
+    heading: 90
+    script:
+      - walk_to: [13.0, 0.5]
+        speed: 0.4
+      - posture: bend
+        for: 3.0
+      - walk_to: [13.0, 3.0]
+        speed: 0.4
+  - kind: farmer
+    height: 1.68
+    hat: true
+    start: [13.0, -4.5]
+    heading: 90
+    script:
+      - walk_to: [13.0, -1.0]
+        speed: 0.4
+      - posture: bend
+        for: 3.0
+      - walk_to: [13.0, 1.5]
+        speed: 0.4
+  - kind: farmer
+    height: 1.68
+    hat: true
+    start: [13.0, -6.0]
+    heading: 90
+    script:
+      - walk_to: [13.0, -2.5]
+        speed: 0.4
+      - posture: bend
+        for: 3.0
+      - walk_to: [13.0, 0.0]
+        speed: 0.4
+# regression gates with the shipped detector and the default tracker (deepsort), measured
+# 2026-12-15 (IDSW 4, IDF1 0.817, mIoU 0.702) minus a margin; the issue's goal
+# (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
+expect:
+  detection.mIoU: {min: 0.65}
+  tracking.IDF1: {min: 0.76}
+  tracking.IDSW: {max: 6}

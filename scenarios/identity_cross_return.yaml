@@ -1,0 +1,35 @@
+description: Two farmers of one height, both in hats, cross each other's path, turn and cross back.
+seed: 47
+duration: 20.0
+tags: [identity]
+transplanter: {speed: 0.3, start_pass: 8, start_along: 8.0}
+actors:
+  - kind: farmer
+    height: 1.7
+    hat: true
+    start: [12.0, 4.5]
+    heading: -90
+    script:
+      - walk_to: [12.0, -3.5]
+        speed: 0.8
+      - turn_to: 90
+      - walk_to: [12.0, 4.5]
+        speed: 0.8
+  - kind: farmer
+    height: 1.7
+    hat: true
+    start: [14.5, -4.5]
+    heading: 90
+    script:
+      - walk_to: [14.5, 3.5]
+        speed: 0.8
+      - turn_to: -90
+      - walk_to: [14.5, -4.5]
+        speed: 0.8
+# regression gates with the shipped detector and the default tracker (deepsort), measured
+# 2026-12-15 (IDSW 4, IDF1 0.540, mIoU 0.660) minus a margin; the issue's goal
+# (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
+expect:
+  detection.mIoU: {min: 0.61}
+  tracking.IDF1: {min: 0.49}
+  tracking.IDSW: {max: 6}
