@@ -37,6 +37,19 @@ POLISH_EPOCHS, POLISH_LR = 14, "2.5e-4"
 # ... and, as it then over-fitted (training loss falling, validation loss not), on a third
 # dataset of new scenes: this is the shipped yolov3-paddy-lite
 THIRD_IMAGES, THIRD_SEED = 4800, 3
+# The sim recipe (perception train --recipe sim, #14): fine-tuned from the -d file on a
+# pool of fresh scenes at 3 frames per episode (the first 1771 episodes of seed 11), scored
+# on a third held-out set at 5 frames per episode. Its A/B rows train for one epoch over
+# the same 2,400 images (of the pool's first 1222 episodes) from the same start.
+SIM_IMAGES, SIM_SEED, SIM_EPOCHS = 5313, 11, 7
+HELDOUT3_IMAGES, HELDOUT3_SEED = 300, 5001
+AB_IMAGES = 3666
+AB_ROWS: dict[str, list[str]] = {
+    "sim": ["--recipe", "sim"],
+    "paper": ["--recipe", "paper"],
+    "sim-single": ["--recipe", "sim", "--assign", "single"],
+    "sim-noaug": ["--recipe", "sim", "--no-mosaic", "--no-affine", "--no-hsv"],
+}
 
 
 def _precision() -> str:
@@ -55,6 +68,41 @@ def steps(data: Path) -> dict[str, list[str]]:
                 "--out", str(data / out), "--epochs", str(POLISH_EPOCHS), "--batch-size",
                 str(BATCH), "--img-size", str(IMG), "--lr", POLISH_LR, "--init",
                 str(data / init / "best.pt"), "--precision", _precision(), "--quiet"]
+    def dataset(images: int, out: str, seed: int, frames: int) -> list[str]:
+        return [pd, "dataset", "--images", str(images), "--out", str(data / out), "--seed",
+                str(seed), "--workers", "2", "--frames-per-episode", str(frames), "--quiet"]
+
+    def evaluate(out: str, heldout: str, *weights: str) -> list[str]:
+        return [pc, "evaluate", *[a for w in weights for a in ("--weights", w)], "--data",
+                str(data / heldout), "--precision", _precision(), "--json", str(data / out)]
+
+    sim_common = ["--config", "yolov3-paddy-lite", "--split-block", "3", "--batch-size",
+                  str(BATCH), "--img-size", str(IMG), "--precision", _precision(), "--init",
+                  str(data / "yolov3-paddy-lite-d" / "best.pt"), "--quiet"]
+    ab = {}
+    for row, flags in AB_ROWS.items():
+        ab[f"ab-{row}"] = [pc, "train", "--data", str(data / "ab-data"), "--out",
+                           str(data / "ab" / row), "--epochs", "1", "--max-images", "2600",
+                           "--val-images", "200", *sim_common, *flags]
+        ab[f"ab-{row}-eval"] = evaluate(f"ab/{row}-eval.json", "heldout-3",
+                                        str(data / "ab" / row / "best.pt"))
+    # the sim row without its weight average: the same run's live weights (last.pt)
+    ab["ab-sim-noema-eval"] = evaluate("ab/sim-noema-eval.json", "heldout-3",
+                                       str(data / "ab" / "sim" / "last.pt"))
+    sim_steps = {
+        "data-sim": dataset(SIM_IMAGES, "pool-11", SIM_SEED, 3),
+        "heldout-3": dataset(HELDOUT3_IMAGES, "heldout-3", HELDOUT3_SEED, 5),
+        "ab-data": dataset(AB_IMAGES, "ab-data", SIM_SEED, 3),
+        "ab-shipped-eval": evaluate("ab/shipped-eval.json", "heldout-3",
+                                    str(data / "yolov3-paddy-lite-d" / "best.pt")),
+        **ab,
+        "paddy-lite-sim": [pc, "train", "--data", str(data / "pool-11"), "--out",
+                           str(data / "yolov3-paddy-lite-sim"), "--recipe", "sim", "--epochs",
+                           str(SIM_EPOCHS), "--val-images", "300", *sim_common],
+        "heldout-3-eval": evaluate("heldout-3-eval.json", "heldout-3",
+                                   str(data / "yolov3-paddy-lite-d" / "best.pt"),
+                                   str(data / "yolov3-paddy-lite-sim" / "best.pt")),
+    }
     return {
         "data": [pd, "dataset", "--images", str(TRAIN_IMAGES), "--out", str(data / "train"),
                  "--seed", str(TRAIN_SEED), "--workers", "2", "--crops",
@@ -106,6 +154,7 @@ def steps(data: Path) -> dict[str, list[str]]:
                            str(data / "yolov3-paddy-lite-b" / "best.pt"), "--weights",
                            str(data / "yolov3-paddy-lite-d" / "best.pt"), "--data",
                            str(data / "heldout-2"), "--json", str(data / "heldout-2-eval.json")],
+        **sim_steps,
     }
 
 
@@ -242,6 +291,83 @@ def table3_lines(table: dict, log: dict) -> list[str]:
     return lines
 
 
+def _eval_row(label: str, r: dict) -> str:
+    pc, ph = r["per_class"], r["per_height"]
+    return (f"| {label} | {r['mIoU']:.3f} | {r['mIoU_matched']:.3f} | {r['AP50']:.3f} | "
+            f"{pc['person']['AP50']:.3f} | {pc['water_buffalo']['AP50']:.3f} | "
+            + " | ".join(f"{ph[b]['AP50']:.3f} / {ph[b]['mIoU_matched']:.3f}"
+                         for b in ("<24", "24-64", ">=64")) + " |")
+
+
+_EVAL_HEAD = ["| | strict mIoU | matched mIoU | AP50 | AP50 person | AP50 buffalo | "
+              "<24 px AP50 / matched | 24-64 px | >=64 px |",
+              "|---|---|---|---|---|---|---|---|---|"]
+_AB_LABELS = {"shipped": "start: the -d file, untrained", "paper": "paper recipe",
+              "sim": "**sim recipe**", "sim-single": "sim, one anchor at one cell "
+              "(`--assign single`)", "sim-noaug": "sim, flips only (`--no-mosaic --no-affine "
+              "--no-hsv`)", "sim-noema": "sim, live weights instead of the average (its "
+              "`last.pt`)"}
+
+
+def _card_sim(data: Path, out: Path, log: dict) -> None:
+    """The card of a ``--recipe sim`` fine-tuning: its recipe, the A/B table and held-out
+    figures by class and box height, then the earlier stages' card."""
+    train_dir = data / "yolov3-paddy-lite-sim"
+    summary = json.loads((train_dir / "summary.json").read_text())
+    text = (out / "yolov3-paddy-lite.md").read_text()
+    marker = "## Earlier stages (the weights this one was fine-tuned from)\n\n"
+    # the card of the -d stage, whether or not this card was written before
+    earlier = text.split(marker, 1)[1] if marker in text else text.split("\n", 2)[2]
+    shutil.copyfile(train_dir / "best.pt", out / "yolov3-paddy-lite.pt")
+    shutil.copyfile(train_dir / "loss.png", out / "yolov3-paddy-lite-loss.png")
+    with open(train_dir / "history.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    minutes = sum(float(r["seconds"]) for r in rows) / 60
+    best = summary["best_val_metrics"]
+    lines = [
+        "# Model card: `yolov3-paddy-lite.pt`", "",
+        "- **Network**: `yolov3-paddy-lite` (improved, 2 scales (13, 26)), input "
+        f"{summary['img_size']} px, box centres decode with `xy_scale` 2 (see "
+        "`perception/detector/decode.py`).",
+        f"- **Recipe**: `sim` (`perception/detector/recipe.py`): `{log['paddy-lite-sim']['command']}`.",
+        f"- **Data**: `{log['data-sim']['command']}` — {SIM_IMAGES} images of "
+        f"{SIM_IMAGES // 3} fresh randomised scenes, 3 frames each; validation on 300 "
+        "images of whole scenes (`--split-block 3`).",
+        "- **Started from** the previous shipped file (the `-d` stage below).",
+        f"- **Epochs**: {summary['epochs_run']} (cosine schedule over {summary['max_epochs']}), "
+        f"best epoch {summary['best_epoch']} by validation AP50 / strict mIoU "
+        f"({best.get('AP50', 0):.3f} / {best.get('mIoU', 0):.3f}, matched "
+        f"{best.get('mIoU_matched', 0):.3f}); {minutes:.0f} min on 2 CPU cores in "
+        f"{summary['precision']} (shared with other work).",
+        "- **Loss curve**: `yolov3-paddy-lite-loss.png`", "",
+    ]
+    heldout = data / "heldout-3-eval.json"
+    if heldout.exists() and "heldout-3-eval" in log:
+        res = json.loads(heldout.read_text())["results"]
+        lines += [f"## Held-out figures ({res[0]['images']} images of unseen scenes, "
+                  f"`{log['heldout-3']['command']}`)", "",
+                  f"`{log['heldout-3-eval']['command']}`", "", *_EVAL_HEAD,
+                  _eval_row("previous file (`-d`)", res[0]), _eval_row("**this file**", res[-1]),
+                  ""]
+    ab_rows = [(k, data / "ab" / f"{k}-eval.json") for k in _AB_LABELS]
+    ab_rows = [(k, p) for k, p in ab_rows if p.exists()]
+    if ab_rows:
+        lines += ["## A/B rows: one change each, the same budget from the same start", "",
+                  "Each row trains one epoch (300 steps of 8 images: 2,400 images of "
+                  f"`{log.get('ab-data', {}).get('command', 'ab-data')}`, validation 200) "
+                  "from the `-d` file and is scored on the held-out set above "
+                  f"(`make models --step ab-…`; e.g. `{log.get('ab-sim', {}).get('command', '')}`).",
+                  "", *_EVAL_HEAD]
+        for k, p in ab_rows:
+            lines.append(_eval_row(_AB_LABELS[k], json.loads(p.read_text())["results"][0]))
+        lines.append("")
+    notes = data / "sim-card-notes.md"  # the findings measured beside the chain
+    if notes.exists():
+        lines += [notes.read_text().strip(), ""]
+    lines += ["## Earlier stages (the weights this one was fine-tuned from)", "", earlier]
+    (out / "yolov3-paddy-lite.md").write_text("\n".join(lines))
+
+
 def _card_encoder(data: Path, out: Path, log: dict) -> None:
     metrics = json.loads((data / "encoder" / "metrics.json").read_text())
     shutil.copyfile(data / "encoder" / "encoder.pt", out / "encoder.pt")
@@ -283,6 +409,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("yolov3-paddy-lite", "yolov3-lite"):
         if (data / name / "summary.json").exists():
             _card_detector(name, data, out, log)
+    if (data / "yolov3-paddy-lite-sim" / "summary.json").exists() and "paddy-lite-sim" in log:
+        _card_sim(data, out, log)
     if (data / "encoder" / "metrics.json").exists():
         _card_encoder(data, out, log)
     return 0
