@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from perception.errors import InputError
+from perception.clitools import dispatch
 
 _COMMAND_MODULES = (
     "paddysim.commands.scenarios",
@@ -38,17 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except InputError as err:
-        print(f"paddysim: error: {err}", file=sys.stderr)
-        return err.exit_code
-    except KeyboardInterrupt:
-        return 130
-    except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
-        sys.stderr.close()
-        return 0
+    return dispatch("paddysim", build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -51,14 +51,18 @@ class GroundTruth:
         """The box a detector should find: the visible one, else the amodal one."""
         return self.visible_box if self.visible_box is not None else self.amodal_box
 
-    def mot_row(self) -> str:
-        """``frame,id,x,y,w,h,active,class,visibility`` (class counts from 1)."""
-        x1, y1, x2, y2 = self.box  # type: ignore[misc]
-        return (f"{self.frame},{self.actor_id},{x1:.2f},{y1:.2f},{x2 - x1:.2f},{y2 - y1:.2f},"
-                f"1,{self.class_id + 1},{self.visibility:.4f}")
-
     def to_json(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict) -> GroundTruth:
+        """The inverse of :meth:`to_json` (a ``gt.jsonl`` line, parsed); KeyError or
+        TypeError on a record that lacks or mistypes a field."""
+        values = {f: data[f] for f in cls.__dataclass_fields__}
+        for key in ("visible_box", "amodal_box", "ground_xy", "velocity"):
+            if values[key] is not None:
+                values[key] = tuple(values[key])
+        return cls(**values)
 
 
 def actor_map(seg: np.ndarray, uid_to_actor: np.ndarray) -> np.ndarray:

@@ -1,72 +1,44 @@
-"""Perception on simulated frames: detector (YOLO or oracle) → appearance → deep SORT.
+"""Perception on simulated frames: detector (YOLO, ONNX, a plug-in or the oracle) →
+appearance → tracker, built by :func:`perception.build.build_stack`.
 
-``default_config()`` lists every setting (highway-env style); ``build(config, seed)``
-merges the user's partial config and returns a :class:`PerceptionPipeline`, a callable
-``(frame, ground_truth) -> FrameResult`` that also keeps per-stage timings. Keys such as
-``detector.conf_threshold`` or ``tracker.max_age`` are what ``paddysim sweep --set``
-changes.
+``default_config()`` lists every setting (highway-env style): perception's own plus the
+``oracle`` group; ``build(config, seed)`` merges the user's partial config and returns a
+:class:`PerceptionPipeline`, a callable ``(frame, ground_truth) -> FrameResult`` that also
+keeps per-stage timings. Keys such as ``detector.conf_threshold`` or ``tracker.max_age``
+are what ``paddysim sweep --set`` changes.
 """
 
 from __future__ import annotations
 
-import copy
 from dataclasses import fields
-from pathlib import Path
 
-from paddysim.camera import Frame
 from paddysim.oracle import OracleConfig, OracleDetector
 from paddysim.rng import stream
-from paddysim.runner import FrameResult
+from paddysim.stage import FrameResult
 from perception import assets
+from perception import build as perception_build
+from perception.build import merge_config as _merge
+from perception.build import set_dotted
 from perception.errors import InputError
-from perception.stack import PerceptionStack
 
 DEFAULT_WEIGHTS = assets.DETECTOR_WEIGHTS
 DEFAULT_ENCODER = assets.ENCODER_WEIGHTS
 
+__all__ = ["DEFAULT_ENCODER", "DEFAULT_WEIGHTS", "PerceptionPipeline", "build",
+           "default_config", "merge_config", "set_dotted"]
+
 
 def default_config() -> dict:
-    """Every perception setting with its default."""
-    return {
-        "detector": {"kind": "yolo", "weights": None, "conf_threshold": 0.3, "nms_iou": 0.45,
-                     "threads": 2, "precision": "fp32"},
-        "oracle": {f.name: f.default for f in fields(OracleConfig)},
-        "encoder": {"kind": "auto", "weights": None, "threads": 1},
-        "tracker": {"kind": "deepsort", "min_confidence": 0.3, "max_cosine_distance": 0.2,
-                    "nn_budget": 100, "max_age": 30, "n_init": 3, "max_iou_distance": 0.7,
-                    "nms_max_overlap": 1.0, "min_detection_height": 0.0,
-                    "lambda_motion": 0.0},
-    }
+    """Every perception setting with its default (perception's and the oracle's)."""
+    config = perception_build.default_config()
+    config["oracle"] = {f.name: f.default for f in fields(OracleConfig)}
+    return config
 
 
 def merge_config(user: dict | None, base: dict | None = None, where: str = "config") -> dict:
     """``base`` (default: :func:`default_config`) updated with ``user``; unknown keys are an
     InputError naming the key."""
-    out = copy.deepcopy(base if base is not None else default_config())
-    for key, value in (user or {}).items():
-        if key not in out:
-            raise InputError(f"{where}: unknown setting {key!r} (known: {', '.join(out)})")
-        if isinstance(out[key], dict):
-            if not isinstance(value, dict):
-                raise InputError(f"{where}: {key} must be a mapping, got {value!r}")
-            out[key] = merge_config(value, out[key], f"{where}.{key}")
-        else:
-            out[key] = value
-    return out
-
-
-def set_dotted(config: dict, dotted: str, value) -> None:
-    """``config['a']['b'] = value`` for ``dotted`` = 'a.b' (keys must exist)."""
-    keys = dotted.split(".")
-    node = config
-    for k in keys[:-1]:
-        if k not in node or not isinstance(node[k], dict):
-            raise InputError(f"unknown setting {dotted!r}")
-        node = node[k]
-    if keys[-1] not in node:
-        raise InputError(f"unknown setting {dotted!r} (known under {'.'.join(keys[:-1])}: "
-                         f"{', '.join(node)})")
-    node[keys[-1]] = value
+    return _merge(user, base if base is not None else default_config(), where)
 
 
 class PerceptionPipeline:
@@ -75,78 +47,33 @@ class PerceptionPipeline:
 
     def __init__(self, config: dict, seed: int) -> None:
         self.config = config
-        det = config["detector"]
-        self.kind = det["kind"]
-        detect = None
-        if self.kind == "yolo":
-            from perception.detector import Detector
-            from perception.detector.detector import check_precision
-
-            weights = Path(det["weights"]) if det["weights"] else DEFAULT_WEIGHTS
-            if not weights.is_file():
-                raise InputError(f"{weights}: no detector weights there; give --weights FILE, "
-                                 "run `make models`, or use --detector oracle")
-            precision = check_precision(str(det["precision"]), "detector.precision")
-            detector = Detector.from_weights(weights, threads=det["threads"],
-                                             conf_threshold=det["conf_threshold"],
-                                             nms_iou=det["nms_iou"], precision=precision)
-            detect = detector.detect
-        elif self.kind == "oracle":
-            self.oracle = OracleDetector(OracleConfig(**config["oracle"]),
-                                         stream(seed, "oracle"))
-        else:
-            raise InputError(f"detector.kind: {self.kind!r} is not one of yolo, oracle")
-        trk = config["tracker"]
-        tracker, encoder = None, None
-        if trk["kind"] == "deepsort":
-            from perception.tracking import Tracker, TrackerConfig
-
-            params = {k: v for k, v in trk.items() if k != "kind"}
+        self.kind = config["detector"]["kind"]
+        self.oracle = None
+        if self.kind == "oracle":
             try:
-                tracker = Tracker(TrackerConfig(**params))
-            except (TypeError, ValueError) as err:
-                raise InputError(f"tracker settings: {err}") from None
-            encoder = self._encoder(config["encoder"])
-        elif trk["kind"] != "none":
-            raise InputError(f"tracker.kind: {trk['kind']!r} is not one of deepsort, none")
-        self.encoder = encoder
-        self.tracker = tracker
-        self.stack = PerceptionStack(detect, encoder, tracker)
-
-    @staticmethod
-    def _encoder(cfg: dict):
-        from perception.tracking import HistogramEncoder
-
-        kind = cfg["kind"]
-        weights = Path(cfg["weights"]) if cfg["weights"] else DEFAULT_ENCODER
-        if kind == "constant":
-            return None
-        if kind == "histogram" or (kind == "auto" and not weights.is_file()):
-            return HistogramEncoder()
-        if kind not in ("auto", "cnn"):
-            raise InputError(f"encoder.kind: {kind!r} is not one of auto, cnn, histogram, "
-                             "constant")
-        if not weights.is_file():
-            raise InputError(f"{weights}: no appearance-encoder weights there")
-        from perception.tracking import AppearanceEncoder
-
-        return AppearanceEncoder.from_weights(weights, threads=cfg["threads"])
+                oracle_cfg = OracleConfig(**config["oracle"])
+            except TypeError as err:
+                raise InputError(f"oracle settings: {err}") from None
+            self.oracle = OracleDetector(oracle_cfg, stream(seed, "oracle"))
+        self.stack = perception_build.build_stack(config, with_detector=self.oracle is None)
+        self.tracker = self.stack.tracker
+        self.encoder = self.stack.describe
+        self.info = {"detector": self.stack.detector_name, "encoder": self.stack.encoder_name,
+                     "tracker": self.stack.tracker_name}
 
     @property
     def encoder_name(self) -> str:
-        if self.tracker is None:
-            return "none"
-        return "constant" if self.encoder is None else type(self.encoder).__name__
+        return self.info["encoder"]
 
-    def __call__(self, frame: Frame, gts: list) -> FrameResult:
+    def __call__(self, frame, gts: list) -> FrameResult:
         from perception.tracking import CameraModel
 
         given = None
-        if self.kind == "oracle":
+        if self.oracle is not None:
             given = self.oracle(frame.rgb.shape[1], frame.rgb.shape[0], gts)
-        dets, tracks = self.stack.step(frame.rgb, given,
-                                       camera=CameraModel(frame.K, frame.world_from_camera))
-        return FrameResult(dets, tracks)
+        out = self.stack.step(frame.rgb, given,
+                              camera=CameraModel(frame.K, frame.world_from_camera))
+        return FrameResult(out.detections, out.tracks, out.features)
 
     def timing_ms(self) -> dict[str, float]:
         """Median ms per frame of each stage."""

@@ -13,18 +13,20 @@ from __future__ import annotations
 import json
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-import numpy as np
-
-from paddysim import groundtruth, video
-from paddysim.camera import Frame
+from paddysim import video
 from paddysim.fileio import temp_path_for, write_json_atomic, write_text_atomic
 from paddysim.scenario import Scenario
 from paddysim.scoring import RunRecorder, score_run, write_plots
-from paddysim.world.world import World
+from paddysim.sources import FrameSource, WorldSource
+from paddysim.stage import FrameResult, as_stage
+from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
+from perception.mot_io import detection_lines, gt_line, track_lines
+
+__all__ = ["FrameResult", "RunOptions", "default_run_dir", "frame_count", "run"]
 
 
 @dataclass
@@ -35,25 +37,15 @@ class RunOptions:
     video: bool = True
     draw_gt: bool = True
     progress: bool | None = None  # None: a bar when stderr is a terminal
-    min_visibility: float = 0.25  # ground truth below is "don't care" in the scores
-    min_height: float = 10.0  # px
+    min_visibility: float = MIN_VISIBILITY  # ground truth below is "don't care" in the scores
+    min_height: float = MIN_HEIGHT  # px
     plots: bool = True
 
 
-@dataclass
-class FrameResult:
-    """What perception returns for a frame: detections (N, 6) x1, y1, x2, y2, score,
-    class (model index) and tracks (objects with track_id, box, centre, class_id)."""
-
-    detections: np.ndarray = field(default_factory=lambda: np.zeros((0, 6), np.float32))
-    tracks: list = field(default_factory=list)
-
-
-
-
-def default_run_dir(scenario: Scenario, root: str | Path = "runs") -> Path:
+def default_run_dir(scenario: Scenario, root: str | Path = "runs", suffix: str = "") -> Path:
+    """``runs/NAME-STAMP[SUFFIX]`` (``-1``, ``-2`` … appended while it exists)."""
     stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    base = Path(root) / f"{scenario.name}-{stamp}"
+    base = Path(root) / f"{scenario.name}-{stamp}{suffix}"
     out, k = base, 1
     while out.exists():
         out, k = Path(f"{base}-{k}"), k + 1
@@ -85,34 +77,35 @@ class _Progress:
 
 
 def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = None,
-        perception=None) -> dict:
+        perception=None, source: FrameSource | None = None) -> dict:
     """Run ``scenario`` into ``out_dir`` and return the report (also in report.json).
 
-    ``perception``: None (ground truth only), a :class:`paddysim.pipeline.PerceptionPipeline`
-    (run inline) or a :mod:`paddysim.overlap` stage (e.g. ``OverlappedPerception``).
+    ``perception``: None (ground truth only), a :class:`paddysim.stage.PerceptionStage`
+    (inline, overlapped, replay …) or a callable ``(frame, gts) -> FrameResult`` (run
+    inline, e.g. a :class:`paddysim.pipeline.PerceptionPipeline`). ``source``: where frames
+    and their ground truth come from (default: the world, rendered; a replay passes the
+    recorded run's).
     """
-    from paddysim.overlap import InlinePerception
-
     options = options or RunOptions()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     n_frames = frame_count(scenario, options)
+    source = source if source is not None else WorldSource(scenario)
+    n_frames = source.frame_limit(n_frames)
     write_text_atomic(out / "scenario.yaml", scenario.to_yaml())
     paths = {name: out / name for name in ("gt.txt", "gt.jsonl", "det.txt", "tracks.txt",
                                            "video.mp4")}
     partial = {name: temp_path_for(path) for name, path in paths.items()}
     gt_lines: list[str] = []
-    stage = InlinePerception(perception) if callable(perception) else perception
+    stage = as_stage(perception)
     writers = {name: open(partial[name], "w", encoding="utf-8")  # noqa: SIM115
                for name in ("gt.jsonl",) + (("det.txt", "tracks.txt") if stage else ())}
     vid = video.VideoWriter(partial["video.mp4"], scenario.data["camera"]["rate"]) \
-        if options.video else None
-    render_s, step_s, gt_s = [], [], []
-    period = 1.0 / float(scenario.data["camera"]["rate"])
+        if options.video and source.has_images else None
     progress = _Progress(n_frames, options.progress, scenario.name)
     recorder = RunRecorder()
 
-    def emit(frame: Frame, gts: list, result: FrameResult | None) -> None:
+    def emit(frame, gts: list, result: FrameResult | None) -> None:
         if result is not None:
             _write_perception(writers, frame.index + 1, result)
             recorder.add(frame.index + 1, gts, result.detections, result.tracks)
@@ -126,23 +119,11 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
             vid.write(img)
         progress.update()
 
-    world = World(scenario)
     loop_start = time.perf_counter()
     try:
-        next_frame_t = 0.0
-        for _ in range(n_frames):
-            while world.t + 1e-9 < next_frame_t:
-                t0 = time.perf_counter()
-                world.step()
-                step_s.append(time.perf_counter() - t0)
-            next_frame_t += period
-            t0 = time.perf_counter()
-            frame = world.render()
-            render_s.append(time.perf_counter() - t0)
-            t0 = time.perf_counter()
-            gts = groundtruth.compute(frame, world.actors, world.uid_to_actor)
-            gt_s.append(time.perf_counter() - t0)
-            gt_lines.extend(g.mot_row() for g in gts if g.box is not None)
+        for frame, gts in source.frames(n_frames):
+            gt_lines.extend(gt_line(g.frame, g.actor_id, g.box, g.class_id, g.visibility)
+                            for g in gts if g.box is not None)
             for g in gts:
                 writers["gt.jsonl"].write(json.dumps(g.to_json()) + "\n")
             done = stage.submit(frame, gts) if stage else [(frame, gts, None)]
@@ -153,7 +134,7 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
         loop_s = time.perf_counter() - loop_start
     finally:
         progress.close()
-        world.close()
+        source.close()
         if stage:
             stage.close()
         for fh in writers.values():
@@ -163,23 +144,14 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
     partial["gt.txt"].write_text("\n".join(gt_lines) + ("\n" if gt_lines else ""))
     for name in list(writers) + ["gt.txt"] + (["video.mp4"] if vid is not None else []):
         partial[name].replace(paths[name])
-    report = {
-        "scenario": scenario.name, "seed": scenario.seed, "frames": n_frames,
-        "timing": {
-            "render_fps": round(len(render_s) / max(sum(render_s), 1e-9), 2),
-            "render_ms": round(1000 * float(np.median(render_s)), 2),
-            "sim_step_ms": round(1000 * float(np.median(step_s)), 4) if step_s else 0.0,
-            "gt_ms": round(1000 * float(np.median(gt_s)), 2),
-            "e2e_fps": round(n_frames / max(loop_s, 1e-9), 2),
-        },
-    }
+    report = {"scenario": scenario.name, "seed": scenario.seed, "frames": n_frames,
+              "timing": {**source.timing(), "e2e_fps": round(n_frames / max(loop_s, 1e-9), 2)}}
     if stage:
         report["timing"].update(stage.timing_ms())
-        report["timing"]["overlapped"] = not isinstance(stage, InlinePerception)
-        report["perception"] = {"detector": stage.kind, "encoder": stage.encoder_name,
-                                "tracker": "deepsort" if stage.tracker else "none"}
+        report["timing"]["overlapped"] = bool(getattr(stage, "overlapped", False))
+        report["perception"] = dict(stage.info)
         scores = score_run(recorder, options.min_visibility, options.min_height,
-                           with_tracks=stage.tracker is not None)
+                           with_tracks=stage.info.get("tracker", "none") != "none")
         report.update(scores)
         if options.plots:
             report["plots"] = write_plots(recorder, out, options.min_visibility,
@@ -189,11 +161,7 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
 
 
 def _write_perception(writers: dict, frame_no: int, result: FrameResult) -> None:
-    for d in result.detections:
-        x1, y1, x2, y2, score = (float(v) for v in d[:5])
-        writers["det.txt"].write(f"{frame_no},-1,{x1:.2f},{y1:.2f},{x2 - x1:.2f},{y2 - y1:.2f},"
-                                 f"{score:.4f},-1,-1,-1\n")
-    for t in result.tracks:
-        x1, y1, x2, y2 = (float(v) for v in t.box)
-        writers["tracks.txt"].write(f"{frame_no},{t.track_id},{x1:.2f},{y1:.2f},{x2 - x1:.2f},"
-                                    f"{y2 - y1:.2f},1,-1,-1,-1\n")
+    for line in detection_lines(frame_no, result.detections, result.features):
+        writers["det.txt"].write(line + "\n")
+    for line in track_lines(frame_no, result.tracks):
+        writers["tracks.txt"].write(line + "\n")

@@ -10,8 +10,8 @@ import numpy as np
 
 from perception.metrics import score_arrays
 from perception.metrics.detection import match_detections
-from perception.metrics.mot_files import rows_from_array
 from perception.metrics.score import gt_classes_and_care
+from perception.mot_io import rows_from_array
 
 
 class RunRecorder:

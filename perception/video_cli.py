@@ -14,15 +14,23 @@ from pathlib import Path
 
 import cv2
 
-from perception import annotate, assets
+from perception import annotate
 from perception.errors import InputError
 from perception.fileio import write_text_atomic
+from perception.mot_io import detection_lines
+from perception.mot_io import track_lines as track_lines_of
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("track-video", help="detect and track on a video or a camera")
     p.add_argument("source", help="a video file, or a camera index such as 0")
+    p.add_argument("--detector", default="yolo", metavar="KIND",
+                   help="yolo (--weights), onnx:FILE.onnx or python:MODULE_OR_FILE.py:FACTORY")
     p.add_argument("--weights", default=None, help="detector weights (default: shipped)")
+    p.add_argument("--tracker", default="deepsort", metavar="KIND",
+                   help="deepsort, none or python:MODULE_OR_FILE.py:FACTORY")
+    p.add_argument("--encoder", default="auto", metavar="KIND",
+                   help="auto, cnn, histogram, constant or python:MODULE_OR_FILE.py:FACTORY")
     p.add_argument("--encoder-weights", default=None,
                    help="appearance encoder (default: shipped; colour histogram if absent)")
     p.add_argument("--out", default="track-video-out", help="output folder")
@@ -55,29 +63,27 @@ def open_source(source: str) -> cv2.VideoCapture:
     return cap
 
 
+def stack_config(args: argparse.Namespace) -> dict:
+    """The perception settings (:func:`perception.build.default_config`) from the flags."""
+    from perception.build import default_config
+
+    config = default_config()
+    config["detector"].update(kind=args.detector, weights=args.weights,
+                              conf_threshold=args.conf_threshold, threads=args.threads,
+                              precision=getattr(args, "precision", "fp32"))
+    encoder = args.encoder
+    if encoder == "auto" and args.encoder_weights:
+        encoder = "cnn"  # named weights must exist: no silent fallback to the histogram
+    config["encoder"].update(kind=encoder, weights=args.encoder_weights)
+    config["tracker"].update(kind=args.tracker, min_confidence=args.min_confidence)
+    return config
+
+
 def build_stack(args: argparse.Namespace):
-    from perception.detector import Detector
-    from perception.detector.detector import check_precision
-    from perception.stack import PerceptionStack
-    from perception.tracking import HistogramEncoder, Tracker, TrackerConfig
+    """The stack of ``perception.build`` for the flags."""
+    from perception.build import build_stack as build
 
-    weights = Path(args.weights) if args.weights else assets.DETECTOR_WEIGHTS
-    if not weights.is_file():
-        raise InputError(f"{weights}: no detector weights there (give --weights FILE)")
-    precision = check_precision(getattr(args, "precision", "fp32"), "--precision")
-    detector = Detector.from_weights(weights, threads=args.threads,
-                                     conf_threshold=args.conf_threshold, precision=precision)
-    enc_path = Path(args.encoder_weights) if args.encoder_weights else assets.ENCODER_WEIGHTS
-    if enc_path.is_file():
-        from perception.tracking import AppearanceEncoder
-
-        encoder = AppearanceEncoder.from_weights(enc_path, threads=1)
-    elif args.encoder_weights:
-        raise InputError(f"{enc_path}: no appearance-encoder weights there")
-    else:
-        encoder = HistogramEncoder()
-    tracker = Tracker(TrackerConfig(min_confidence=args.min_confidence, nn_budget=100))
-    return PerceptionStack(detector.detect, encoder, tracker)
+    return build(stack_config(args))
 
 
 def main(args: argparse.Namespace) -> int:
@@ -95,14 +101,9 @@ def main(args: argparse.Namespace) -> int:
                 break
             n += 1
             rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-            dets, tracks = stack.step(rgb)
-            for d in dets:
-                det_lines.append(f"{n},-1,{d[0]:.2f},{d[1]:.2f},{d[2] - d[0]:.2f},"
-                                 f"{d[3] - d[1]:.2f},{d[4]:.4f},-1,-1,-1")
-            for t in tracks:
-                x1, y1, x2, y2 = t.box
-                track_lines.append(f"{n},{t.track_id},{x1:.2f},{y1:.2f},{x2 - x1:.2f},"
-                                   f"{y2 - y1:.2f},1,-1,-1,-1")
+            dets, features, tracks = stack.step(rgb)
+            det_lines += detection_lines(n, dets, features)
+            track_lines += track_lines_of(n, tracks)
             img = rgb.copy()
             annotate.draw_detections(img, dets)
             annotate.draw_tracks(img, tracks)

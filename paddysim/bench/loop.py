@@ -4,6 +4,10 @@ per stage, inline and overlapped (perception in a worker beside the renderer) in
 Uses the shipped ``yolov3-paddy-lite`` weights, or an untrained network of the same
 config when none are shipped (the same arithmetic, so the same time; marked in the JSON).
 Goal: >= 15 FPS end to end on 2 CPU cores.
+
+``replay``: deep SORT again on the inline run's recorded det.txt (``paddysim run --replay``):
+frames per second of the loop and of the whole replay (reading the files and scoring
+included), and whether it wrote the same tracks.txt byte for byte. Goal: >= 500 FPS.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from paddysim.commands.run import make_perception
 from paddysim.scenario import load_scenario
 
 GOAL_FPS = 15.0
+REPLAY_GOAL_FPS = 500.0
 
 
 def _weights(tmp: Path) -> tuple[str, str]:
@@ -32,6 +37,22 @@ def _weights(tmp: Path) -> tuple[str, str]:
     path = tmp / "untrained-lite.pt"
     save_weights(build_model("yolov3-paddy-lite").eval(), path, ["person", "water_buffalo"])
     return str(path), "untrained (timing only)"
+
+
+def _replay(recorded: Path, out: Path) -> dict:
+    """Replay ``recorded`` with the default tracker settings into ``out``."""
+    import time
+
+    from paddysim.replay import replay_run
+
+    t0 = time.perf_counter()
+    report = replay_run(recorded, out, pipeline.default_config(),
+                        runner.RunOptions(progress=False, plots=False))
+    wall = time.perf_counter() - t0
+    same = (out / "tracks.txt").read_bytes() == (recorded / "tracks.txt").read_bytes()
+    return {"frames": report["frames"], "loop_fps": report["timing"]["e2e_fps"],
+            "total_fps": round(report["frames"] / max(wall, 1e-9), 1),
+            "track_ms": report["timing"]["track_ms"], "tracks_identical": same}
 
 
 def main(args: argparse.Namespace) -> int:
@@ -49,9 +70,12 @@ def main(args: argparse.Namespace) -> int:
                                 runner.RunOptions(frames=frames, video=True, progress=False),
                                 make_perception(config, scenario.seed, overlap))
             result["modes"][mode] = report["timing"]
+        result["replay"] = _replay(Path(tmp) / "inline", Path(tmp) / "replay")
     inline, over = result["modes"]["inline"], result["modes"]["overlapped"]
     result["overlap_speedup"] = round(over["e2e_fps"] / max(inline["e2e_fps"], 1e-9), 3)
     best = max(inline["e2e_fps"], over["e2e_fps"])
     result["goal"] = {"e2e_fps": GOAL_FPS, "best_e2e_fps": best, "met": best >= GOAL_FPS}
+    result["replay"]["goal"] = {"fps": REPLAY_GOAL_FPS,
+                                "met": result["replay"]["loop_fps"] >= REPLAY_GOAL_FPS}
     result["machine"] = machine()
     return emit(result, args.json_out)

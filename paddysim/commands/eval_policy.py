@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from paddysim.commands.run import parse_value
+from paddysim.settings import apply_settings
 from perception.errors import InputError
 
 OBS = ("ground_truth", "tracks", "image")
@@ -48,21 +48,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def env_config(args: argparse.Namespace) -> dict:
     """The env config from the flags (``--set`` keys are checked against the defaults)."""
-    from paddysim import pipeline
     from paddysim.envs.config import default_config
-    from paddysim.envs.paddy_avoid import perception_config
+    from paddysim.envs.paddy_avoid import env_perception_config
 
     config = default_config()
-    config["perception"] = perception_config(None)
+    config["perception"] = env_perception_config(None)
     config["scenario"] = args.scenario
-    for item in args.settings:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise InputError(f"--set {item!r}: expected KEY=VALUE")
-        if key.strip() in ("obs", "scenario"):
-            raise InputError(f"--set {key.strip()}: use --{key.strip()} instead")
-        pipeline.set_dotted(config, key.strip(), parse_value(value))
-    return config
+    return apply_settings(config, args.settings, forbidden=("obs", "scenario"))
 
 
 def main(args: argparse.Namespace) -> int:

@@ -11,7 +11,7 @@ from datetime import datetime
 from pathlib import Path
 
 from paddysim import runner, suite
-from paddysim.commands.run import perception_config
+from paddysim.commands.options import add_perception_arguments, config_from_flags
 from paddysim.scenario import available, load_scenario
 from perception.errors import InputError
 
@@ -24,12 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="output folder (default runs/suite-STAMP)")
     p.add_argument("--junit", default=None, help="also write JUnit XML here")
     p.add_argument("--video", action="store_true", help="write videos (off by default)")
-    p.add_argument("--detector", choices=["yolo", "oracle"], default="yolo")
-    p.add_argument("--weights", default=None)
-    p.add_argument("--tracker", choices=["deepsort", "none"], default="deepsort")
-    p.add_argument("--encoder", choices=["auto", "cnn", "histogram", "constant"],
-                   default="auto")
-    p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE")
+    add_perception_arguments(p)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=main)
 
@@ -46,7 +41,7 @@ def select(args: argparse.Namespace) -> list:
 
 def main(args: argparse.Namespace) -> int:
     scenarios = select(args)
-    config = perception_config(args)
+    config = config_from_flags(args)
     out = Path(args.out) if args.out else \
         Path("runs") / f"suite-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from paddysim.commands.run import _positive
+from paddysim.commands.options import add_scoring_arguments, positive
 from perception.errors import InputError
 
 
@@ -27,8 +27,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "independent closed-loop run; rows in OUT/results.csv, aggregates in "
                     "OUT/summary.md. Resumable: the same command again skips finished runs. "
                     "Exit 0 all ok, 1 some run failed, 2 bad input.")
-    p.add_argument("--scenarios", required=True, metavar="A,B",
+    p.add_argument("--scenarios", default=None, metavar="A,B",
                    help="shipped scenario names or scenario files, comma-separated")
+    p.add_argument("--replay", nargs="+", default=[], metavar="RUN_DIR",
+                   help="recorded run folders instead of --scenarios: sweep tracker settings "
+                        "(--set tracker.…) over their det.txt, no rendering")
     p.add_argument("--seeds", default=None, metavar="0-99",
                    help="seeds: a range A-B, a list 0,3,5, or both (default: each "
                         "scenario's own seed)")
@@ -37,22 +40,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="a perception setting and its values, e.g. tracker.max_age=15,30 "
                         "(repeat for a cartesian product); the detector is "
                         "detector.kind=yolo|oracle")
-    p.add_argument("--frames", type=_positive(int), default=None,
+    p.add_argument("--frames", type=positive(int), default=None,
                    help="camera frames per run (default: the scenario's duration)")
     p.add_argument("--backend", choices=["local", "ray"], default="local",
                    help="local process pool (default) or Ray tasks")
-    p.add_argument("--workers", type=_positive(int), default=None,
+    p.add_argument("--workers", type=positive(int), default=None,
                    help="runs at a time (default: the core count; with --address: no cap)")
     p.add_argument("--address", default=None,
                    help="Ray cluster to join (e.g. auto or HOST:6379); default: a local Ray")
     p.add_argument("--out", required=True, help="sweep folder (results.csv, summary.md, runs/)")
-    p.add_argument("--timeout", type=_positive(float), default=None,
+    p.add_argument("--timeout", type=positive(float), default=None,
                    help="seconds after which a run is killed and recorded failed (local)")
     p.add_argument("--video", action="store_true", help="also write each run's video.mp4")
     p.add_argument("--keep-files", action="store_true",
                    help="keep each run's gt/det/tracks files, not only report.json")
-    p.add_argument("--min-visibility", type=float, default=0.25, help="scoring: GT visibility")
-    p.add_argument("--min-height", type=float, default=10.0, help="scoring: GT height (px)")
+    add_scoring_arguments(p)
     p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
@@ -62,10 +64,12 @@ def main(args: argparse.Namespace) -> int:
     from paddysim.sweep import make_backend, make_plan, run_sweep
     from paddysim.sweep.plan import split_names
 
-    plan = make_plan(split_names(args.scenarios), args.out, seeds=args.seeds,
+    if not args.scenarios and not args.replay:
+        raise InputError("give --scenarios A,B (or --replay RUN_DIR… for recorded runs)")
+    plan = make_plan(split_names(args.scenarios or ""), args.out, seeds=args.seeds,
                      settings=args.settings, frames=args.frames,
                      min_visibility=args.min_visibility, min_height=args.min_height,
-                     video=args.video, keep_files=args.keep_files)
+                     video=args.video, keep_files=args.keep_files, replay=args.replay)
     workers = args.workers
     if workers is None and not (args.backend == "ray" and args.address):
         workers = os.cpu_count() or 1

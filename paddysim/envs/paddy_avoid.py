@@ -25,7 +25,7 @@ from perception.errors import InputError
 DISCRETE_ACTIONS = ("go", "slow", "stop")
 
 
-def perception_config(user: dict | None) -> dict:
+def env_perception_config(user: dict | None) -> dict:
     """Pipeline settings for ``obs="tracks"``: the pipeline's defaults, with a noisy oracle
     detector when the shipped YOLO weights are missing, then the user's settings."""
     base = perception_pipeline.default_config()
@@ -132,7 +132,7 @@ class PaddyAvoidEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.dt}
         self.cruise_speed = min(float(data["transplanter"]["speed"]), cfg["v_max"])
         self._renders = self.obs_mode in ("tracks", "image") or render_mode == "rgb_array"
-        checked = perception_config(cfg["perception"])  # a bad key fails in every mode
+        checked = env_perception_config(cfg["perception"])  # a bad key fails in every mode
         self._perception_cfg = checked if self.obs_mode == "tracks" else None
         k = cfg["max_obstacles"]
         if cfg["action"] == "discrete":

@@ -17,7 +17,9 @@ import re
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
+from paddysim.settings import parse_value
 from perception.errors import InputError
+from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
 
 MAX_SEEDS = 1_000_000
 
@@ -38,17 +40,6 @@ def parse_seeds(text: str) -> list[int]:
             raise InputError(f"--seeds {text!r}: more than {MAX_SEEDS} seeds")
         seeds.update(range(lo, hi + 1))
     return sorted(seeds)
-
-
-def parse_value(text: str):
-    """One value: a YAML scalar (numbers, true/false, null) or a plain string — the same
-    rule as ``paddysim run --set``."""
-    import yaml
-
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError:
-        return text
 
 
 def parse_setting(text: str) -> tuple[str, list]:
@@ -104,8 +95,8 @@ class RunOptionsSpec:
     """The options every run of a sweep shares (part of the run key)."""
 
     frames: int | None = None
-    min_visibility: float = 0.25
-    min_height: float = 10.0
+    min_visibility: float = MIN_VISIBILITY
+    min_height: float = MIN_HEIGHT
 
 
 @dataclass
@@ -126,6 +117,7 @@ class RunSpec:
     run_dir: str | None = None
     video: bool = False
     keep_files: bool = False
+    replay: str | None = None  # a recorded run folder: the tracker on its det.txt
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -148,13 +140,18 @@ def run_key(scenario: str, seed: int, settings: dict, options: RunOptionsSpec) -
     return f"{safe}-s{int(seed)}-{digest}"
 
 
+def combinations(settings: dict[str, list]) -> list[dict]:
+    """The cartesian product of the ``--set`` values, in ``--set`` order ([{}] if none)."""
+    keys = list(settings)
+    return [dict(zip(keys, values, strict=True))
+            for values in itertools.product(*(settings[k] for k in keys))] or [{}]
+
+
 def expand(scenarios: Sequence[str], seeds_by_scenario: dict[str, list[int]],
            settings: dict[str, list], options: RunOptionsSpec) -> list[RunSpec]:
     """Every combination, scenario-major, then seed, then settings in ``--set`` order;
     duplicates (same key) once."""
-    keys = list(settings)
-    combos = [dict(zip(keys, values, strict=True))
-              for values in itertools.product(*(settings[k] for k in keys))] or [{}]
+    combos = combinations(settings)
     specs: dict[str, RunSpec] = {}
     for name in scenarios:
         for seed in seeds_by_scenario[name]:

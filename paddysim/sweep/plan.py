@@ -13,11 +13,14 @@ from paddysim.sweep.grid import (
     RunOptionsSpec,
     RunSpec,
     check_setting_keys,
+    combinations,
     expand,
     parse_seeds,
     parse_settings,
+    run_key,
 )
 from perception.errors import InputError
+from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
 
 
 @dataclass
@@ -36,11 +39,19 @@ def split_names(text: str) -> list[str]:
 
 def make_plan(scenarios: Sequence[str], out_dir: str | os.PathLike, seeds: str | None = None,
               settings: Sequence[str] = (), frames: int | None = None,
-              min_visibility: float = 0.25, min_height: float = 10.0, video: bool = False,
-              keep_files: bool = False) -> SweepPlan:
-    """Check the inputs and expand the grid. ``seeds`` None: each scenario's own seed."""
+              min_visibility: float = MIN_VISIBILITY, min_height: float = MIN_HEIGHT,
+              video: bool = False, keep_files: bool = False,
+              replay: Sequence[str] = ()) -> SweepPlan:
+    """Check the inputs and expand the grid. ``seeds`` None: each scenario's own seed.
+    ``replay``: recorded run folders instead of scenarios (tracker settings only)."""
     from paddysim.scenario import load_scenario
 
+    if replay:
+        if scenarios or seeds is not None:
+            raise InputError("--replay: give recorded run folders instead of --scenarios and "
+                             "--seeds (a replay keeps the run's scenario and seed)")
+        return _replay_plan(replay, out_dir, settings, frames, min_visibility, min_height,
+                            keep_files)
     if not scenarios:
         raise InputError("--scenarios: give at least one scenario name or file")
     out = Path(out_dir)
@@ -67,15 +78,46 @@ def make_plan(scenarios: Sequence[str], out_dir: str | os.PathLike, seeds: str |
     return SweepPlan(out, specs, list(grid))
 
 
+def _replay_plan(dirs: Sequence[str], out_dir: str | os.PathLike, settings: Sequence[str],
+                 frames: int | None, min_visibility: float, min_height: float,
+                 keep_files: bool) -> SweepPlan:
+    """One run per recorded folder × tracker-setting combination."""
+    from paddysim.replay import RecordedRun
+
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: exists and is not a folder")
+    grid = parse_settings(settings)
+    check_setting_keys(grid)
+    for key in grid:
+        if not key.startswith("tracker."):
+            raise InputError(f"--set {key}: a replay sweeps tracker settings only "
+                             "(tracker.…); the detections are the recorded ones")
+    options = RunOptionsSpec(frames=int(frames) if frames is not None else None,
+                             min_visibility=float(min_visibility), min_height=float(min_height))
+    specs: dict[str, RunSpec] = {}
+    for d in dict.fromkeys(dirs):
+        run = RecordedRun(d)
+        where = str(run.dir.resolve())
+        for combo in combinations(grid):
+            key = run_key(f"{run.dir.name}-replay", run.scenario.seed,
+                          {**combo, "replay": where}, options)
+            specs.setdefault(key, RunSpec(
+                key=key, scenario=run.scenario.name, seed=run.scenario.seed, settings=combo,
+                options=options, run_dir=str((out / "runs" / key).resolve()),
+                keep_files=keep_files, replay=where))
+    return SweepPlan(out, list(specs.values()), list(grid))
+
+
 def check_weights(specs: Sequence[RunSpec]) -> None:
     """InputError when a run would use the YOLO detector and its weights are missing (the
     one failure every such run would share, so it is caught before anything runs)."""
     from paddysim import pipeline
-    from paddysim.sweep.worker import perception_config
+    from paddysim.sweep.worker import sweep_config
 
     seen: set[str] = set()
     for spec in specs:
-        det = perception_config(spec.settings)["detector"]
+        det = sweep_config(spec.settings)["detector"]
         weights = str(det["weights"] or pipeline.DEFAULT_WEIGHTS)
         if det["kind"] != "yolo" or weights in seen:
             continue

@@ -57,7 +57,7 @@ def pin_threads() -> None:
         sys.modules["torch"].set_num_threads(1)
 
 
-def perception_config(settings: dict) -> dict:
+def sweep_config(settings: dict) -> dict:
     """The default perception config with the sweep defaults and ``settings`` applied."""
     from paddysim import pipeline
 
@@ -106,20 +106,29 @@ def run_one(spec: RunSpec | dict) -> dict:
         pin_threads()
         from paddysim import pipeline, runner
 
-        scenario = _scenario(spec)
-        perception = pipeline.build(perception_config(spec.settings), scenario.seed)
-        pin_threads()  # building may have loaded torch
         options = runner.RunOptions(frames=spec.options.frames, video=spec.video,
                                     draw_gt=False, progress=False, plots=False,
                                     min_visibility=spec.options.min_visibility,
                                     min_height=spec.options.min_height)
+        config = sweep_config(spec.settings)
+
+        def execute(where) -> dict:
+            if spec.replay:
+                from paddysim.replay import replay_run
+
+                return replay_run(spec.replay, where, config, options)
+            scenario = _scenario(spec)
+            perception = pipeline.build(config, scenario.seed)
+            pin_threads()  # building may have loaded torch
+            return runner.run(scenario, where, options, perception)
+
         if run_dir is None:
             import tempfile
 
             with tempfile.TemporaryDirectory(prefix="paddysim-sweep-") as tmp:
-                report = runner.run(scenario, tmp, options, perception)
+                report = execute(tmp)
         else:
-            report = runner.run(scenario, run_dir, options, perception)
+            report = execute(run_dir)
             if not (spec.keep_files or spec.video):
                 _keep_only(run_dir, "report.json")
             (run_dir / "error.txt").unlink(missing_ok=True)

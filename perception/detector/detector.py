@@ -134,14 +134,24 @@ class Detector:
 
     def _postprocess(self, pred: np.ndarray, info: object) -> np.ndarray:
         """One image's ``(N, 5 + C)`` decoded rows → thresholded, NMS'd ``(K, 6)``."""
-        cls_scores = pred[:, 5:] * pred[:, 4:5]
-        classes = cls_scores.argmax(axis=1)
-        scores = cls_scores[np.arange(len(pred)), classes]
-        keep = scores >= self.conf_threshold
-        boxes, scores, classes = pred[keep, :4], scores[keep], classes[keep]
-        idx = batched_nms(boxes, scores, classes, self.nms_iou)[: self.max_detections]
-        out = np.zeros((len(idx), 6), dtype=np.float32)
-        out[:, :4] = unletterbox_boxes(boxes[idx], info)  # type: ignore[arg-type]
-        out[:, 4] = scores[idx]
-        out[:, 5] = classes[idx]
-        return out
+        return postprocess(pred, info, self.conf_threshold, self.nms_iou, self.max_detections)
+
+
+def postprocess(pred: np.ndarray, info: object, conf_threshold: float, nms_iou: float,
+                max_detections: int) -> np.ndarray:
+    """One image's decoded rows ``(N, 5 + C)`` (x1, y1, x2, y2, objectness, class
+    probabilities; input pixels) → ``(K, 6)`` float32 x1, y1, x2, y2, score, class in the
+    original image's pixels: score = objectness × class probability, kept at or above
+    ``conf_threshold``, class-aware NMS at ``nms_iou``, at most ``max_detections``.
+    ``info`` is the image's :class:`~perception.detector.letterbox.LetterboxInfo`."""
+    cls_scores = pred[:, 5:] * pred[:, 4:5]
+    classes = cls_scores.argmax(axis=1)
+    scores = cls_scores[np.arange(len(pred)), classes]
+    keep = scores >= conf_threshold
+    boxes, scores, classes = pred[keep, :4], scores[keep], classes[keep]
+    idx = batched_nms(boxes, scores, classes, nms_iou)[:max_detections]
+    out = np.zeros((len(idx), 6), dtype=np.float32)
+    out[:, :4] = unletterbox_boxes(boxes[idx], info)  # type: ignore[arg-type]
+    out[:, 4] = scores[idx]
+    out[:, 5] = classes[idx]
+    return out

@@ -11,9 +11,9 @@ from perception.metrics.detection import average_precision, match_detections, su
 from perception.metrics.hota import HOTA
 from perception.metrics.identity import Identity
 from perception.metrics.iou import box_iou_xywh
-from perception.metrics.mot_files import MotRows, read_dets, read_gt, read_mot, read_tracks
 from perception.metrics.score import evaluate_sequence, score_arrays, score_files
 from perception.metrics.sequence import Sequence, build_sequence, dont_care_keep
+from perception.mot_io import MotRows, read_dets, read_gt, read_mot, read_tracks
 
 __all__ = [
     "CLEAR", "HOTA", "Identity", "MotRows", "Sequence", "average_precision", "box_iou_xywh",

@@ -27,10 +27,12 @@ from perception.metrics.clear import CLEAR
 from perception.metrics.detection import match_detections, per_distance, summarise
 from perception.metrics.hota import HOTA
 from perception.metrics.identity import Identity
-from perception.metrics.mot_files import MotRows, read_mot, rows_from_array
 from perception.metrics.sequence import Sequence, build_sequence, dont_care_keep
+from perception.mot_io import MotRows, read_mot, rows_from_array
 
 Rows = MotRows | np.ndarray
+MIN_VISIBILITY = 0.25  # GT visible below this fraction is don't-care (the default)
+MIN_HEIGHT = 10.0  # px: GT lower than this is don't-care (the default)
 
 
 def evaluate_sequence(seq: Sequence) -> dict[str, float | int]:
@@ -137,11 +139,11 @@ def score_arrays(
     gt: Rows,
     tracks: Rows,
     dets: Rows | None = None,
-    min_visibility: float = 0.25,
-    min_height: float = 10.0,
+    min_visibility: float = MIN_VISIBILITY,
+    min_height: float = MIN_HEIGHT,
     distances: np.ndarray | None = None,
 ) -> dict:
-    """Score rows laid out like MOTChallenge files (see :mod:`perception.metrics.mot_files`).
+    """Score rows laid out like MOTChallenge files (see :mod:`perception.mot_io`).
 
     Args:
         gt: ``(G, >=6)`` array ``frame, id, x, y, w, h, active, class, visibility`` or MotRows.
@@ -175,8 +177,8 @@ def score_files(
     gt_path: str | Path,
     tracks_path: str | Path,
     dets_path: str | Path | None = None,
-    min_visibility: float = 0.25,
-    min_height: float = 10.0,
+    min_visibility: float = MIN_VISIBILITY,
+    min_height: float = MIN_HEIGHT,
     distances: np.ndarray | None = None,
 ) -> dict:
     """:func:`score_arrays` on MOTChallenge text files (``distances`` per GT file row)."""

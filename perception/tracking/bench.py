@@ -19,8 +19,8 @@ import time
 
 import numpy as np
 
+from perception.fileio import write_text_atomic as atomic_write_text
 from perception.tracking.config import TrackerConfig
-from perception.tracking.mot_io import atomic_write_text
 from perception.tracking.tracker import Tracker
 
 SIZES = (5, 20, 50)

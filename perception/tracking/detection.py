@@ -72,10 +72,3 @@ class Detections:
         ret[:, 2:] += ret[:, :2]
         return ret
 
-
-def xyxy_to_tlwh(boxes: np.ndarray) -> np.ndarray:
-    """``(N, 4)`` x1, y1, x2, y2 → ``(N, 4)`` float64 x, y, w, h (px)."""
-    b = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
-    out = b.copy()
-    out[:, 2:] -= b[:, :2]
-    return out

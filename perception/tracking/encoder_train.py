@@ -18,8 +18,8 @@ import torch
 from torch import nn
 
 from perception.errors import InputError
+from perception.fileio import write_text_atomic as atomic_write_text
 from perception.tracking.encoder import AppearanceEncoder
-from perception.tracking.mot_io import atomic_write_text
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp"}
 

@@ -6,8 +6,9 @@ import os
 
 import numpy as np
 
+from perception.fileio import write_text_atomic as atomic_write_text
+from perception.mot_io import format_hypotheses, read_detections
 from perception.tracking.config import TrackerConfig
-from perception.tracking.mot_io import atomic_write_text, format_hypotheses, read_detections
 from perception.tracking.tracker import Tracker
 
 

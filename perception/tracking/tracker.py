@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from perception.mot_io import xyxy_to_xywh
 from perception.tracking import linear_assignment as la
 from perception.tracking.config import TrackerConfig, pin_blas
-from perception.tracking.detection import Detections, xyxy_to_tlwh
+from perception.tracking.detection import Detections
 from perception.tracking.ground_projection import CameraModel
 from perception.tracking.iou_matching import iou_cost
 from perception.tracking.kalman_blocks import BlockKalmanFilter, blocks_to_full
@@ -73,7 +74,7 @@ class Tracker:
         Returns:
             Confirmed tracks updated this frame or missed only this frame, oldest first.
         """
-        return self.update_tlwh(xyxy_to_tlwh(boxes), scores, classes, features, camera)
+        return self.update_tlwh(xyxy_to_xywh(boxes), scores, classes, features, camera)
 
     def update_tlwh(
         self,

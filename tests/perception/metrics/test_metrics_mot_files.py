@@ -7,7 +7,7 @@ import pytest
 
 from perception.errors import InputError
 from perception.metrics import read_dets, read_gt, read_tracks, score_files
-from perception.metrics.mot_files import rows_from_array
+from perception.mot_io import rows_from_array
 
 
 def write(tmp_path, name, text):

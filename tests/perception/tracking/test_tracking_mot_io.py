@@ -10,7 +10,7 @@ from tracking_slow_reference import SlowDeepSort
 
 from perception.cli import main
 from perception.errors import InputError
-from perception.tracking.mot_io import read_detections, read_hypotheses
+from perception.mot_io import read_detections, read_hypotheses
 from perception.tracking.synthetic import random_sequence
 
 
@@ -98,10 +98,10 @@ def test_no_feature_columns_uses_a_constant_descriptor(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     "line3, words",
     [
-        ("3,-1,1,2,3,4,0.9,-1,-1", ["line 3", "9 columns", "10"]),
-        ("3,-1,1,abc,3,4,0.9,-1,-1,-1", ["line 3", "column 4 (y)", "'abc'"]),
+        ("3,-1,1,2,3,4,0.9,-1,-1", ["line 3", "9 fields", "10"]),
+        ("3,-1,1,abc,3,4,0.9,-1,-1,-1", ["line 3", "'y' (column 4)", "'abc'"]),
         ("1,-1,1,2,3,4,0.9,-1,-1,-1", ["line 3", "frame 1 comes after frame 2"]),
-        ("2.5,-1,1,2,3,4,0.9,-1,-1,-1", ["line 3", "column 1 (frame)"]),
+        ("2.5,-1,1,2,3,4,0.9,-1,-1,-1", ["line 3", "'frame' (column 1)"]),
     ],
 )
 def test_bad_files_give_clear_errors(tmp_path: Path, line3: str, words: list[str], capsys) -> None:

@@ -1,0 +1,40 @@
+"""Flags several ``paddysim`` sub-commands share: the perception choice (``--detector``,
+``--weights``, ``--tracker``, ``--encoder``, ``--set``) and how they become a settings
+dict. Positive numbers and the scoring flags come from :mod:`perception.clitools`."""
+
+from __future__ import annotations
+
+import argparse
+
+from paddysim import pipeline
+from paddysim.settings import apply_settings
+from perception.clitools import add_scoring_arguments, positive
+
+__all__ = ["add_perception_arguments", "add_scoring_arguments", "config_from_flags",
+           "positive"]
+
+
+def add_perception_arguments(p: argparse.ArgumentParser) -> None:
+    """The perception flags of ``run`` and ``suite`` (validated when the stack is built)."""
+    p.add_argument("--detector", default="yolo", metavar="KIND",
+                   help="yolo (trained weights), oracle (ground truth + configured noise), "
+                        "onnx:FILE.onnx or python:MODULE_OR_FILE.py:FACTORY")
+    p.add_argument("--weights", default=None, help="detector weights (default: shipped)")
+    p.add_argument("--tracker", default="deepsort", metavar="KIND",
+                   help="deepsort, none or python:MODULE_OR_FILE.py:FACTORY")
+    p.add_argument("--encoder", default="auto", metavar="KIND",
+                   help="appearance descriptor for the tracker: auto (shipped CNN if present), "
+                        "cnn, histogram, constant or python:MODULE_OR_FILE.py:FACTORY")
+    p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
+                   help="perception setting, e.g. oracle.box_noise=0.05 or tracker.max_age=15")
+
+
+def config_from_flags(args: argparse.Namespace) -> dict:
+    """The perception settings from the flags (see :func:`paddysim.pipeline.default_config`);
+    ``--set`` is applied last."""
+    config = pipeline.default_config()
+    config["detector"]["kind"] = args.detector
+    config["detector"]["weights"] = args.weights
+    config["tracker"]["kind"] = args.tracker
+    config["encoder"]["kind"] = args.encoder
+    return apply_settings(config, args.settings)

@@ -1,0 +1,52 @@
+"""``KEY=VALUE`` settings (``--set``): the one parser of values and assignments.
+
+A value is a YAML scalar — numbers (``30``, ``0.5``, ``1e3``), ``true``/``false``,
+``null`` — or else a plain string (``python:pkg.mod:make``). Numbers are read as YAML 1.2
+does (``1e3`` is a number, where PyYAML's YAML 1.1 would keep it a string).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+
+from perception.build import set_dotted
+from perception.errors import InputError
+
+# YAML 1.2 core-schema floats that YAML 1.1 (PyYAML) reads as strings: 1e3, -2E-4, .5e1
+_FLOAT_1_2 = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)")
+
+
+def parse_value(text: str):
+    """One ``--set`` value (see the module doc)."""
+    import yaml
+
+    stripped = str(text).strip()
+    if _FLOAT_1_2.fullmatch(stripped):
+        return float(stripped)
+    try:
+        return yaml.safe_load(stripped)
+    except yaml.YAMLError:
+        return text
+
+
+def parse_assignment(text: str, example: str = "tracker.max_age=15") -> tuple[str, str]:
+    """``KEY=VALUE`` → (key, raw value); InputError naming the flag otherwise."""
+    key, sep, value = str(text).partition("=")
+    if not sep or not key.strip():
+        raise InputError(f"--set {text!r}: expected KEY=VALUE, e.g. {example}")
+    return key.strip(), value
+
+
+def apply_settings(config: dict, items: Iterable[str], forbidden: Iterable[str] = ()) -> dict:
+    """Apply every ``--set KEY=VALUE`` to ``config`` (keys must exist); returns it."""
+    blocked = set(forbidden)
+    for item in items:
+        key, value = parse_assignment(item)
+        if key in blocked:
+            raise InputError(f"--set {key}: use --{key} instead")
+        try:
+            set_dotted(config, key, parse_value(value))
+        except InputError as err:
+            raise InputError(f"--set {key}: {err}") from None
+    return config

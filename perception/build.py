@@ -1,0 +1,154 @@
+"""The one builder of the perception stack, from a settings dict (``perception
+track-video`` and the simulator's pipeline both use it).
+
+Settings (``default_config()``; ``paddysim`` adds its ``oracle`` group):
+
+- ``detector.kind``: ``yolo`` (``detector.weights``, default the shipped lite model),
+  ``onnx:FILE.onnx`` (onnxruntime on the CPU) or ``python:MODULE_OR_FILE.py:FACTORY``;
+- ``encoder.kind``: ``auto`` (the shipped CNN if present, else the colour histogram),
+  ``cnn``, ``histogram``, ``constant`` (no appearance) or ``python:…:FACTORY`` (an object
+  with ``encode(image, boxes (N, 4)) -> (N, D)``);
+- ``tracker.kind``: whatever :func:`perception.tracking.registry.build_tracker` knows.
+
+Bad settings are an :class:`~perception.errors.InputError` naming the key.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+from perception import assets
+from perception.errors import InputError
+from perception.plugins import build_plugin, is_plugin, plugin_name
+from perception.stack import Describe, Detect, PerceptionStack
+from perception.tracking.registry import build_tracker
+
+ONNX_PREFIX = "onnx:"
+
+
+def default_config() -> dict:
+    """Every perception setting with its default."""
+    return {
+        "detector": {"kind": "yolo", "weights": None, "conf_threshold": 0.3, "nms_iou": 0.45,
+                     "threads": 2, "precision": "fp32"},
+        "encoder": {"kind": "auto", "weights": None, "threads": 1},
+        "tracker": {"kind": "deepsort", "min_confidence": 0.3, "max_cosine_distance": 0.2,
+                    "nn_budget": 100, "max_age": 30, "n_init": 3, "max_iou_distance": 0.7,
+                    "nms_max_overlap": 1.0, "min_detection_height": 0.0,
+                    "lambda_motion": 0.0},
+    }
+
+
+def merge_config(user: dict | None, base: dict | None = None, where: str = "config") -> dict:
+    """``base`` (default: :func:`default_config`) updated with ``user``; unknown keys are an
+    InputError naming the key."""
+    out = copy.deepcopy(base if base is not None else default_config())
+    for key, value in (user or {}).items():
+        if key not in out:
+            raise InputError(f"{where}: unknown setting {key!r} (known: {', '.join(out)})")
+        if isinstance(out[key], dict):
+            if not isinstance(value, dict):
+                raise InputError(f"{where}: {key} must be a mapping, got {value!r}")
+            out[key] = merge_config(value, out[key], f"{where}.{key}")
+        else:
+            out[key] = value
+    return out
+
+
+def set_dotted(config: dict, dotted: str, value) -> None:
+    """``config['a']['b'] = value`` for ``dotted`` = 'a.b' (keys must exist)."""
+    keys = dotted.split(".")
+    node = config
+    for k in keys[:-1]:
+        if k not in node or not isinstance(node[k], dict):
+            raise InputError(f"unknown setting {dotted!r}")
+        node = node[k]
+    if keys[-1] not in node:
+        raise InputError(f"unknown setting {dotted!r} (known under {'.'.join(keys[:-1])}: "
+                         f"{', '.join(node)})")
+    node[keys[-1]] = value
+
+
+def detector_name(kind: str) -> str:
+    """The detector's name in reports (``yolo``, ``onnx:lite.onnx``, ``pkg.mod:make``)."""
+    if isinstance(kind, str) and kind.startswith(ONNX_PREFIX):
+        return ONNX_PREFIX + Path(kind[len(ONNX_PREFIX):]).name
+    return plugin_name(kind) if is_plugin(kind) else str(kind)
+
+
+def build_detector(cfg: dict) -> Detect:
+    """``detect(image) -> (N, 6)`` for the ``detector.*`` settings (not the oracle)."""
+    kind = cfg["kind"]
+    if kind == "yolo":
+        from perception.detector import Detector
+        from perception.detector.detector import check_precision
+
+        weights = Path(cfg["weights"]) if cfg.get("weights") else assets.DETECTOR_WEIGHTS
+        if not weights.is_file():
+            raise InputError(f"{weights}: no detector weights there; give --weights FILE, "
+                             "run `make models`, or use --detector oracle")
+        precision = check_precision(str(cfg.get("precision", "fp32")), "detector.precision")
+        return Detector.from_weights(weights, threads=cfg.get("threads"),
+                                     conf_threshold=cfg["conf_threshold"],
+                                     nms_iou=cfg["nms_iou"], precision=precision).detect
+    if isinstance(kind, str) and kind.startswith(ONNX_PREFIX):
+        from perception.detector.onnx_detector import OnnxDetector
+
+        return OnnxDetector(kind[len(ONNX_PREFIX):], conf_threshold=cfg["conf_threshold"],
+                            nms_iou=cfg["nms_iou"], threads=cfg.get("threads") or 1).detect
+    if is_plugin(kind):
+        from perception.plugin_adapters import DetectorAdapter
+
+        return DetectorAdapter(build_plugin(kind, cfg, "detector.kind", "detect"),
+                               plugin_name(kind)).detect
+    raise InputError(f"detector.kind: {kind!r} is not one of yolo, oracle, onnx:FILE.onnx, "
+                     "python:MODULE_OR_FILE.py:FACTORY")
+
+
+def build_encoder(cfg: dict) -> tuple[Describe | None, str]:
+    """(describe, its name) for the ``encoder.*`` settings; describe None = constant."""
+    from perception.tracking import HistogramEncoder
+
+    kind = cfg["kind"]
+    weights = Path(cfg["weights"]) if cfg.get("weights") else assets.ENCODER_WEIGHTS
+    if kind == "constant":
+        return None, "constant"
+    if is_plugin(kind):
+        from perception.plugin_adapters import EncoderAdapter
+
+        name = plugin_name(kind)
+        return EncoderAdapter(build_plugin(kind, cfg, "encoder.kind", "encode"), name), name
+    if kind == "histogram" or (kind == "auto" and not weights.is_file()):
+        return HistogramEncoder(), "HistogramEncoder"
+    if kind not in ("auto", "cnn"):
+        raise InputError(f"encoder.kind: {kind!r} is not one of auto, cnn, histogram, "
+                         "constant, python:MODULE_OR_FILE.py:FACTORY")
+    if not weights.is_file():
+        raise InputError(f"{weights}: no appearance-encoder weights there")
+    from perception.tracking import AppearanceEncoder
+
+    return AppearanceEncoder.from_weights(weights, threads=cfg.get("threads", 1)), \
+        "AppearanceEncoder"
+
+
+class BuiltStack(PerceptionStack):
+    """A :class:`PerceptionStack` that also knows the names of its parts (for reports)."""
+
+    detector_name: str = "none"
+    encoder_name: str = "none"
+    tracker_name: str = "none"
+
+
+def build_stack(config: dict, with_detector: bool = True) -> BuiltStack:
+    """Detector (unless ``with_detector`` is False: detections are given per frame),
+    encoder and tracker from a full settings dict (see :func:`default_config`)."""
+    detect = build_detector(config["detector"]) if with_detector else None
+    tracker = build_tracker(config["tracker"]["kind"], config["tracker"])
+    describe, encoder_name = build_encoder(config["encoder"]) if tracker is not None \
+        else (None, "none")
+    stack = BuiltStack(detect, describe, tracker)
+    stack.detector_name = detector_name(config["detector"]["kind"])
+    stack.encoder_name = encoder_name
+    stack.tracker_name = tracker.name if tracker is not None else "none"
+    return stack

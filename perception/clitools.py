@@ -1,0 +1,74 @@
+"""What the two command lines (``paddysim``, ``perception``) share: running a parsed
+sub-command with the project's exit codes, positive-number flags, and the scoring flags
+with their defaults (:data:`perception.metrics.score.MIN_VISIBILITY`, ``MIN_HEIGHT``).
+
+Exit codes: 0 ok, 1 a check failed, 2 bad input (:class:`~perception.errors.InputError`:
+one clear paragraph, no traceback), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Callable
+
+from perception.errors import InputError
+from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
+
+
+class CheckFailed(Exception):
+    """A run that could not finish for a reason that is not bad input (exit code 1)."""
+
+
+def dispatch(prog: str, args: argparse.Namespace) -> int:
+    """Run ``args.func(args)``; InputError → its message and exit 2, a failed check → 1."""
+    try:
+        return int(args.func(args) or 0)
+    except InputError as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return err.exit_code
+    except CheckFailed as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours
+        sys.stderr.close()
+        return 0
+
+
+def positive(kind: type) -> Callable[[str], object]:
+    """An argparse ``type`` for a number of ``kind`` (int or float) above 0."""
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}") from None
+        if not math.isfinite(value) or value <= 0:
+            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        return value
+
+    return parse
+
+
+def non_negative(text: str) -> float:
+    """An argparse ``type`` for a finite float 0 or more."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def add_scoring_arguments(p: argparse.ArgumentParser) -> None:
+    """``--min-visibility F`` and ``--min-height PX``: ground truth below is don't-care."""
+    p.add_argument("--min-visibility", type=non_negative, default=MIN_VISIBILITY, metavar="F",
+                   help=f"scoring: GT visible below this fraction is don't-care (default "
+                        f"{MIN_VISIBILITY})")
+    p.add_argument("--min-height", type=non_negative, default=MIN_HEIGHT, metavar="PX",
+                   help=f"scoring: GT lower than this many pixels is don't-care (default "
+                        f"{MIN_HEIGHT:g})")

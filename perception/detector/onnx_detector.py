@@ -1,0 +1,113 @@
+"""``--detector onnx:FILE.onnx``: a YOLO-style ONNX model run by onnxruntime on the CPU.
+
+The layout it takes (what ``perception export onnx`` writes; see docs/plugins.md):
+
+- one input, ``(B, 3, S, S)`` float32 RGB in [0, 1], letterboxed to a square of side ``S``
+  (grey 114 padding, see letterbox.py); ``S`` is the input's static size or the metadata
+  entry ``input_size``, a multiple of 32;
+- one output (the first, if several), ``(B, N, 5 + C)`` float32 rows ``x1, y1, x2, y2,
+  objectness, p_0 … p_{C-1}`` in input pixels, C ≥ 1 (class 0 person, 1 water_buffalo).
+
+Score thresholding, class-aware NMS and the mapping back to image pixels are the built-in
+detector's (:func:`perception.detector.detector.postprocess`), so an exported model gives
+the same boxes. Any other layout is refused when the model loads, with an InputError
+naming the file and what does not fit.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from perception.detector.detector import postprocess
+from perception.detector.letterbox import letterbox, to_tensor_batch
+from perception.errors import InputError
+
+LAYOUT = ("input (B, 3, S, S) float32 RGB in [0, 1], letterboxed; output (B, N, 5 + C) rows "
+          "x1, y1, x2, y2, objectness, class probabilities in input pixels")
+
+
+class OnnxDetector:
+    """``detect(image (H, W, 3) uint8 RGB) -> (N, 6) float32`` x1, y1, x2, y2, score, class.
+
+    Args:
+        path: the ``.onnx`` file.
+        conf_threshold: minimum score kept (0–1).
+        nms_iou: IoU above which a lower-scoring box of the same class is dropped.
+        threads: onnxruntime intra-op threads.
+        max_detections: cap on boxes per image.
+    """
+
+    def __init__(self, path: str | os.PathLike, conf_threshold: float = 0.25,
+                 nms_iou: float = 0.45, threads: int = 1, max_detections: int = 300) -> None:
+        self.path = Path(path)
+        self.conf_threshold, self.nms_iou = float(conf_threshold), float(nms_iou)
+        self.max_detections = int(max_detections)
+        self._session = _open(self.path, int(threads))
+        meta = self._session.get_modelmeta().custom_metadata_map
+        inputs, outputs = self._session.get_inputs(), self._session.get_outputs()
+        if len(inputs) != 1:
+            self._refuse(f"it has {len(inputs)} inputs, not one")
+        shape = list(inputs[0].shape)
+        if len(shape) != 4 or shape[1] != 3 or "float" not in inputs[0].type:
+            self._refuse(f"its input {inputs[0].name!r} is {inputs[0].type} {shape}, not a float "
+                         "tensor (B, 3, S, S)")
+        self.input_size = _input_size(shape, meta, self)
+        self._input = inputs[0].name
+        self._output = outputs[0].name
+        probe = self._run(np.zeros((1, 3, self.input_size, self.input_size), np.float32))
+        if probe.ndim != 3 or probe.shape[0] != 1 or probe.shape[2] < 6:
+            self._refuse(f"its output {self._output!r} has shape {list(probe.shape)} for one "
+                         "image; expected (1, N, 5 + C) with C >= 1")
+        self.num_classes = probe.shape[2] - 5
+        self.config_name = meta.get("config", self.path.stem)
+
+    def _refuse(self, why: str) -> None:
+        raise InputError(f"detector.kind onnx:{self.path}: {why}. The ONNX detector takes {LAYOUT} "
+                         "(what `perception export onnx` writes; see docs/plugins.md).")
+
+    def _run(self, batch: np.ndarray) -> np.ndarray:
+        return np.asarray(self._session.run([self._output], {self._input: batch})[0])
+
+    def detect(self, image: np.ndarray) -> np.ndarray:
+        """Detect in one RGB uint8 ``(H, W, 3)`` image; ``(N, 6)`` float32."""
+        boxed, info = letterbox(np.asarray(image), self.input_size)
+        pred = self._run(to_tensor_batch([boxed]))[0].astype(np.float32, copy=False)
+        return postprocess(pred, info, self.conf_threshold, self.nms_iou, self.max_detections)
+
+
+def _open(path: Path, threads: int):
+    try:
+        import onnxruntime as ort
+    except ImportError:
+        raise InputError(f"detector.kind onnx:{path}: needs onnxruntime, which is not "
+                         "installed: pip install 'paddysim[onnx]' (or onnxruntime)") from None
+    if not path.is_file():
+        raise InputError(f"detector.kind onnx:{path}: no such file")
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = max(1, threads)
+    options.inter_op_num_threads = 1
+    options.log_severity_level = 3
+    try:
+        return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+    except Exception as err:  # noqa: BLE001 - onnxruntime raises its own types
+        first = str(err).strip().splitlines()[0][:300] if str(err).strip() else type(err).__name__
+        raise InputError(f"detector.kind onnx:{path}: not a model onnxruntime can load "
+                         f"({first})") from None
+
+
+def _input_size(shape: list, meta: dict, det: OnnxDetector) -> int:
+    h, w = shape[2], shape[3]
+    if isinstance(h, int) and isinstance(w, int):
+        size = h if h == w else -1
+    else:
+        try:
+            size = int(meta.get("input_size", ""))
+        except ValueError:
+            det._refuse("its input size is dynamic and the metadata has no 'input_size'")
+    if size <= 0 or size % 32:
+        det._refuse(f"its input is {h}x{w}; it must be square with a side that is a multiple "
+                    "of 32")
+    return int(size)

@@ -1,0 +1,100 @@
+"""Plug-ins: ``python:MODULE_OR_FILE.py:FACTORY`` → the object ``FACTORY(config)`` returns.
+
+``MODULE_OR_FILE`` is an importable module (``my_pkg.detectors``) or the path of a ``.py``
+file (loaded under a private module name, so two files of the same name do not clash).
+``FACTORY(config: dict)`` is called with the settings of its group (``detector.*``,
+``tracker.*`` or ``encoder.*``) and must return an object with the group's method
+(``detect``, ``update`` or ``encode``). Every failure (no such module or file, an import
+that raises, no such factory, a factory that raises or returns the wrong thing) is an
+:class:`~perception.errors.InputError` that names the spec and the setting it came from.
+See ``docs/plugins.md``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+from perception.errors import InputError
+
+PREFIX = "python:"
+
+
+def is_plugin(kind: object) -> bool:
+    """Whether a ``*.kind`` setting names a Python plug-in."""
+    return isinstance(kind, str) and kind.startswith(PREFIX)
+
+
+def split_spec(spec: str, where: str) -> tuple[str, str]:
+    """``python:MODULE_OR_FILE.py:FACTORY`` → (module or file, factory name)."""
+    body = spec[len(PREFIX):] if spec.startswith(PREFIX) else spec
+    target, sep, factory = body.rpartition(":")
+    if not sep or not target or not factory.isidentifier():
+        raise InputError(f"{where}: {spec!r} is not a plug-in spec; expected "
+                         "python:MODULE_OR_FILE.py:FACTORY, e.g. python:my_pkg.dets:make or "
+                         "python:./my_detector.py:make")
+    return target, factory
+
+
+def _import(target: str, spec: str, where: str):
+    if target.endswith(".py"):
+        path = Path(target).expanduser().resolve()
+        if not path.is_file():
+            raise InputError(f"{where}: {spec!r}: no such file {path}")
+        name = f"_paddysim_plugin_{hashlib.sha1(str(path).encode()).hexdigest()[:12]}"
+        if name in sys.modules:
+            return sys.modules[name]
+        loader_spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(loader_spec)  # type: ignore[arg-type]
+        sys.modules[name] = module
+        try:
+            loader_spec.loader.exec_module(module)  # type: ignore[union-attr]
+        except BaseException:
+            sys.modules.pop(name, None)
+            raise
+        return module
+    return importlib.import_module(target)
+
+
+def load_factory(spec: str, where: str) -> Callable[[dict], object]:
+    """The factory a spec names (see the module doc); ``where`` names the setting."""
+    target, factory = split_spec(spec, where)
+    try:
+        module = _import(target, spec, where)
+    except InputError:
+        raise
+    except ModuleNotFoundError as err:
+        raise InputError(f"{where}: {spec!r}: cannot import {target!r} ({err}); install the "
+                         "plug-in's package or give the path of its .py file") from None
+    except Exception as err:  # noqa: BLE001 - the plug-in's own code failed on import
+        raise InputError(f"{where}: {spec!r}: importing {target!r} failed: "
+                         f"{type(err).__name__}: {err}") from None
+    fn = getattr(module, factory, None)
+    if not callable(fn):
+        raise InputError(f"{where}: {spec!r}: {target!r} has no callable {factory!r}")
+    return fn
+
+
+def build_plugin(spec: str, config: dict, where: str, method: str) -> object:
+    """``FACTORY(config)`` for ``spec``, checked to have a callable ``method``."""
+    factory = load_factory(spec, where)
+    try:
+        obj = factory(dict(config))
+    except InputError:
+        raise
+    except Exception as err:  # noqa: BLE001 - the plug-in's own code failed
+        raise InputError(f"{where}: {spec!r}: the factory raised "
+                         f"{type(err).__name__}: {err}") from None
+    if not callable(getattr(obj, method, None)):
+        raise InputError(f"{where}: {spec!r}: the factory returned {type(obj).__name__}, "
+                         f"which has no {method}() method (see docs/plugins.md)")
+    return obj
+
+
+def plugin_name(spec: str) -> str:
+    """A short name for reports: ``python:pkg.mod:make`` → ``pkg.mod:make``."""
+    return spec[len(PREFIX):] if spec.startswith(PREFIX) else spec
