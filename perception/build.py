@@ -10,6 +10,9 @@ Settings (``default_config()``; ``paddysim`` adds its ``oracle`` group):
   with ``encode(image, boxes (N, 4)) -> (N, D)``);
 - ``tracker.kind``: whatever :func:`perception.tracking.registry.build_tracker` knows.
 
+Each group also has ``options``, a free mapping for a plug-in's own settings
+(``--set detector.options.min_height=20``); a plug-in's factory gets its whole group.
+
 Bad settings are an :class:`~perception.errors.InputError` naming the key.
 """
 
@@ -31,12 +34,12 @@ def default_config() -> dict:
     """Every perception setting with its default."""
     return {
         "detector": {"kind": "yolo", "weights": None, "conf_threshold": 0.3, "nms_iou": 0.45,
-                     "threads": 2, "precision": "fp32"},
-        "encoder": {"kind": "auto", "weights": None, "threads": 1},
+                     "threads": 2, "precision": "fp32", "options": {}},
+        "encoder": {"kind": "auto", "weights": None, "threads": 1, "options": {}},
         "tracker": {"kind": "deepsort", "min_confidence": 0.3, "max_cosine_distance": 0.2,
                     "nn_budget": 100, "max_age": 30, "n_init": 3, "max_iou_distance": 0.7,
                     "nms_max_overlap": 1.0, "min_detection_height": 0.0,
-                    "lambda_motion": 0.0},
+                    "lambda_motion": 0.0, "options": {}},
     }
 
 
@@ -44,7 +47,11 @@ def merge_config(user: dict | None, base: dict | None = None, where: str = "conf
     """``base`` (default: :func:`default_config`) updated with ``user``; unknown keys are an
     InputError naming the key."""
     out = copy.deepcopy(base if base is not None else default_config())
+    free = where.endswith(".options")  # a plug-in's own settings: any key
     for key, value in (user or {}).items():
+        if free:
+            out[key] = value
+            continue
         if key not in out:
             raise InputError(f"{where}: unknown setting {key!r} (known: {', '.join(out)})")
         if isinstance(out[key], dict):
@@ -57,17 +64,25 @@ def merge_config(user: dict | None, base: dict | None = None, where: str = "conf
 
 
 def set_dotted(config: dict, dotted: str, value) -> None:
-    """``config['a']['b'] = value`` for ``dotted`` = 'a.b' (keys must exist)."""
+    """``config['a']['b'] = value`` for ``dotted`` = 'a.b' (keys must exist, except below
+    an ``options`` group, a plug-in's own settings, where any key may be added)."""
     keys = dotted.split(".")
     node = config
-    for k in keys[:-1]:
-        if k not in node or not isinstance(node[k], dict):
-            raise InputError(f"unknown setting {dotted!r}")
-        node = node[k]
-    if keys[-1] not in node:
-        raise InputError(f"unknown setting {dotted!r} (known under {'.'.join(keys[:-1])}: "
-                         f"{', '.join(node)})")
-    node[keys[-1]] = value
+    for depth, k in enumerate(keys):
+        free = "options" in keys[:depth]
+        last = depth == len(keys) - 1
+        if k not in node and not free:
+            where = ".".join(keys[:depth])
+            known = f" (known under {where}: {', '.join(node)})" if where else ""
+            raise InputError(f"unknown setting {dotted!r}{known}")
+        if last:
+            node[k] = value
+        else:
+            if free and not isinstance(node.get(k), dict):
+                node[k] = {}
+            if not isinstance(node[k], dict):
+                raise InputError(f"unknown setting {dotted!r}")
+            node = node[k]
 
 
 def detector_name(kind: str) -> str:

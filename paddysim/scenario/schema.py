@@ -7,6 +7,8 @@ returns a plain dict; it raises :class:`perception.errors.InputError` with
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,6 +17,18 @@ import yaml
 from perception.errors import InputError
 
 Number = (int, float)
+
+
+class ScenarioLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2 floats: ``1e3``, ``-2E-4`` and ``.5e1`` are
+    numbers (YAML 1.1 wants a dot and a signed exponent, ``1.0e+3``, and keeps ``1e3`` a
+    string, which surprises everyone)."""
+
+
+ScenarioLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)$"),
+    list("-+0123456789."))
 
 
 @dataclass(frozen=True)
@@ -143,7 +157,11 @@ class _Validator:
             if isinstance(v, bool) or not isinstance(v, Number):
                 self.fail(path, f"expected a number, got {v!r}")
             v = float(v)
+            if not math.isfinite(v):
+                self.fail(path, f"expected a finite number, got {v!r}")
         elif kind is int:
+            if isinstance(v, float) and v.is_integer():  # 1e3 (a YAML 1.2 float) → 1000
+                v = int(v)
             if isinstance(v, bool) or not isinstance(v, int):
                 self.fail(path, f"expected an integer, got {v!r}")
         elif kind is bool:
@@ -164,6 +182,8 @@ class _Validator:
                     isinstance(x, Number) and not isinstance(x, bool) for x in v):
                 self.fail(path, f"expected a list of {n} numbers, got {v!r}")
             v = [float(x) for x in v]
+            if not all(math.isfinite(x) for x in v):
+                self.fail(path, f"expected finite numbers, got {v}")
             if kind == "rgb" and not all(0 <= x <= 1 for x in v):
                 self.fail(path, f"colour components must lie in 0..1, got {v}")
             if kind == "range" and v[0] > v[1]:
@@ -204,8 +224,8 @@ def _line_map(node: yaml.Node, path: tuple, lines: dict[tuple, int], source: str
 def parse(text: str, source: str) -> tuple[dict, dict[tuple, int]]:
     """YAML text → (raw dict, path → line). Syntax errors become InputError."""
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        raw = yaml.safe_load(text)
+        node = yaml.compose(text, Loader=ScenarioLoader)
+        raw = yaml.load(text, Loader=ScenarioLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         line = f", line {mark.line + 1}" if mark is not None else ""
@@ -251,6 +271,6 @@ def validate(raw: Any, source: str, lines: dict[tuple, int]) -> dict:
         if not isinstance(bounds, dict) or not set(bounds) <= {"min", "max"} or not bounds:
             v.fail(("expect", key), "an expectation is a mapping with min and/or max")
         for b in bounds.values():
-            if isinstance(b, bool) or not isinstance(b, Number):
+            if isinstance(b, bool) or not isinstance(b, Number) or not math.isfinite(b):
                 v.fail(("expect", key), f"bounds must be numbers, got {b!r}")
     return data

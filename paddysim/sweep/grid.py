@@ -82,6 +82,8 @@ def check_setting_keys(settings: dict[str, list]) -> None:
             pipeline.set_dotted(pipeline.default_config(), key, values[0])
         except InputError as err:
             raise InputError(f"--set {key}: {err}") from None
+        if ".options." in f".{key}":
+            continue  # a plug-in's own setting: any key
         node = pipeline.default_config()
         for k in key.split("."):
             node = node[k]

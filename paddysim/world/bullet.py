@@ -8,9 +8,9 @@ warns once.
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import math
 import os
-import pkgutil
 import sys
 import warnings
 from collections.abc import Iterator
@@ -75,6 +75,15 @@ class BulletSession:
             p.disconnect(self.client)
 
 
+def egl_plugin_path() -> str | None:
+    """The file of PyBullet's ``eglRenderer`` extension module, or None without one."""
+    try:
+        spec = importlib.util.find_spec("eglRenderer")
+    except (ImportError, ValueError):
+        return None
+    return spec.origin if spec is not None and spec.origin else None
+
+
 def connect(time_step: float, use_egl: bool = True) -> BulletSession:
     """A DIRECT client with a fixed time step (s) and, where possible, the EGL plugin."""
     with quiet_native_stdout():
@@ -82,15 +91,13 @@ def connect(time_step: float, use_egl: bool = True) -> BulletSession:
         p.setTimeStep(time_step, physicsClientId=client)
         p.setGravity(0, 0, -9.81, physicsClientId=client)
         egl = False
-        if use_egl:
-            loader = pkgutil.get_loader("eglRenderer")
-            if loader is not None:
-                plugin = p.loadPlugin(loader.get_filename(), "_eglRendererPlugin",
-                                      physicsClientId=client)
-                egl = plugin >= 0
+        plugin_path = egl_plugin_path() if use_egl else None
+        if plugin_path is not None:
+            plugin = p.loadPlugin(plugin_path, "_eglRendererPlugin", physicsClientId=client)
+            egl = plugin >= 0
     renderer = p.ER_BULLET_HARDWARE_OPENGL if egl else p.ER_TINY_RENDERER
     # the plugin's shadow map costs ~40 % of a frame and shows nothing here (egl_shadow.py)
-    shadow_pass = egl and not disable_shadow_pass(loader.get_filename())
+    shadow_pass = egl and not disable_shadow_pass(plugin_path)
     return BulletSession(client=client, renderer=renderer, egl=egl, shadow_pass=shadow_pass)
 
 

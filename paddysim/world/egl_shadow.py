@@ -12,8 +12,10 @@ PyBullet offers no switch for it: ``getCameraImage(shadow=...)`` does not reach 
 renderer, and the pass is governed by a file-local global of the plugin's instancing
 renderer, ``bool useShadowMap = true`` ("todo: make this configurable"). This module
 finds that byte through the plugin file's ELF symbol table and the process's memory map
-and clears it. Every check must pass (one symbol of that name, one byte, value 0 or 1,
-the plugin mapped in this process); otherwise nothing is written and the pass stays on.
+and clears it. Every check must pass (one object symbol of that name, one byte, in the
+plugin's ``.data`` or ``.bss`` section, value 0 or 1, the plugin mapped in this process
+and the byte's page mapped writable); otherwise nothing is written and the pass stays on.
+Set ``PADDYSIM_EGL_SHADOW_PASS=1`` (:data:`OPT_OUT`) to leave the plugin untouched.
 """
 
 from __future__ import annotations
@@ -24,14 +26,17 @@ import os
 import struct
 
 SYMBOL = b"useShadowMap"
+OPT_OUT = "PADDYSIM_EGL_SHADOW_PASS"  # "1": keep the plugin's shadow pass, write nothing
 _SHT_SYMTAB = 2
 _STT_OBJECT = 1
+_DATA_SECTIONS = (b".data", b".bss")
 
 
 @functools.lru_cache(maxsize=4)
 def _symbol(path: str, name: bytes) -> tuple[int, int] | None:
     """(address relative to the offset-0 mapping, size) of the ``name`` object symbol in
-    the ELF64 little-endian file's .symtab; None unless there is exactly one."""
+    the ELF64 little-endian file's .symtab; None unless there is exactly one and it lies
+    inside a ``.data`` or ``.bss`` section (writable data, not code or constants)."""
     with open(path, "rb") as fh:
         data = fh.read()
     if data[:4] != b"\x7fELF" or data[4] != 2 or data[5] != 1:  # ELF, 64-bit, little-endian
@@ -49,6 +54,13 @@ def _symbol(path: str, name: bytes) -> tuple[int, int] | None:
     shentsize, shnum = struct.unpack_from("<HH", data, 0x3A)
     sections = [struct.unpack_from("<IIQQQQIIQQ", data, shoff + i * shentsize)
                 for i in range(shnum)]
+    shstrndx, = struct.unpack_from("<H", data, 0x3E)
+    names_at = sections[shstrndx][4]
+
+    def section_name(index: int) -> bytes:
+        start = names_at + sections[index][0]
+        return data[start:data.index(b"\0", start)]
+
     found = []
     for sh_type, sh_offset, sh_size, sh_link, sh_entsize in (
             (s[1], s[4], s[5], s[6], s[9]) for s in sections):
@@ -56,11 +68,18 @@ def _symbol(path: str, name: bytes) -> tuple[int, int] | None:
             continue
         strtab_offset = sections[sh_link][4]
         for k in range(sh_size // 24):
-            st_name, st_info, _, _, st_value, st_size = struct.unpack_from(
+            st_name, st_info, _, st_shndx, st_value, st_size = struct.unpack_from(
                 "<IBBHQQ", data, sh_offset + k * 24)
             end = data.index(b"\0", strtab_offset + st_name)
-            if data[strtab_offset + st_name:end] == name and st_info & 0xF == _STT_OBJECT:
-                found.append((st_value - first_vaddr, st_size))
+            if data[strtab_offset + st_name:end] != name or st_info & 0xF != _STT_OBJECT:
+                continue
+            if not 0 < st_shndx < len(sections):  # undefined, absolute or common: refuse
+                return None
+            sec_addr, sec_size = sections[st_shndx][3], sections[st_shndx][5]
+            if section_name(st_shndx) not in _DATA_SECTIONS or not (
+                    sec_addr <= st_value and st_value + st_size <= sec_addr + sec_size):
+                return None
+            found.append((st_value - first_vaddr, st_size))
     return found[0] if len(found) == 1 else None
 
 
@@ -82,14 +101,31 @@ def _load_base(path: str) -> int | None:
     return None
 
 
+def _writable(address: int) -> bool:
+    """Whether ``address`` lies in a mapping of this process that is readable and writable."""
+    try:
+        with open("/proc/self/maps", encoding="utf-8") as fh:
+            for line in fh:
+                fields = line.split()
+                lo, hi = (int(x, 16) for x in fields[0].split("-"))
+                if lo <= address < hi:
+                    return fields[1].startswith("rw")
+    except (OSError, ValueError, IndexError):
+        return False
+    return False
+
+
 def set_shadow_pass(plugin_path: str, enabled: bool) -> bool:
-    """Set the loaded plugin's ``useShadowMap`` flag; True when it now reads ``enabled``."""
+    """Set the loaded plugin's ``useShadowMap`` flag; True when it now reads ``enabled``.
+    Writes nothing (returns False) when ``PADDYSIM_EGL_SHADOW_PASS=1`` or any check fails."""
+    if os.environ.get(OPT_OUT, "").strip() == "1":
+        return False
     try:
         sym = _symbol(plugin_path, SYMBOL)
     except (OSError, struct.error, ValueError, IndexError):
         return False
     base = _load_base(plugin_path)
-    if sym is None or base is None or sym[1] != 1:
+    if sym is None or base is None or sym[1] != 1 or not _writable(base + sym[0]):
         return False
     flag = ctypes.c_uint8.from_address(base + sym[0])
     if flag.value not in (0, 1):  # not a bool: not the byte we think it is
