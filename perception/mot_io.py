@@ -171,6 +171,9 @@ def _parse_text(path: Path, what: str, names: Sequence[str], width: int | None
                 values[col] = float(tok)
             except ValueError:
                 _fail(str(path), number, _field_name(names, col), col + 1, tok, "a number")
+            if not math.isfinite(values[col]):
+                _fail(str(path), number, _field_name(names, col), col + 1, tok,
+                      "a finite number")
         rows.append(values)
         lines.append(number)
     matrix = np.array(rows, dtype=float).reshape(len(rows), -1 if rows else (width or 10))

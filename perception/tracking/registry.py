@@ -126,6 +126,9 @@ def normalise_tracks(out: object, name: str) -> list[TrackOutput]:
                               f"{out.shape}; expected (M, 5) or (M, 6) id, x1, y1, x2, y2"
                               "[, class]")
         return [_output(r[0], r[1:5], r[5] if len(r) > 5 else None, name) for r in out.tolist()]
+    if not hasattr(out, "__iter__"):
+        raise PluginError(f"tracker plug-in {name}: update() returned {type(out).__name__}; "
+                          "expected a list of tracks or an (M, 5) array")
     tracks = []
     for t in out:  # type: ignore[attr-defined]
         if isinstance(t, TrackOutput):

@@ -1,0 +1,110 @@
+"""Replay: the tracker on a recorded run's det.txt writes the same tracks.txt byte for byte,
+at hundreds of frames a second; sweeps of tracker settings over recorded runs; clear errors
+for folders that are not recorded runs."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from paddysim import pipeline, runner
+from paddysim.cli import main as paddysim_main
+from paddysim.replay import replay_run
+from paddysim.scenario import load_scenario
+
+FILES = ("tracks.txt", "det.txt", "gt.txt", "gt.jsonl")
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory) -> Path:
+    """A 60-frame oracle run with noise, misses and false positives (so that the tracker has
+    work to do) and appearance features from the shipped encoder."""
+    scenario = load_scenario("two_farmers_overlap")
+    config = pipeline.default_config()
+    config["detector"]["kind"] = "oracle"
+    config["oracle"].update(box_noise=0.05, miss_rate=0.15, false_positives=0.3)
+    out = tmp_path_factory.mktemp("recorded") / "run"
+    runner.run(scenario, out, runner.RunOptions(frames=60, video=False, progress=False,
+                                                plots=False), pipeline.build(config, scenario.seed))
+    return out
+
+
+def test_replay_reproduces_the_run_byte_for_byte_and_fast(recorded, tmp_path):
+    report = replay_run(recorded, tmp_path / "replay", pipeline.default_config(),
+                        runner.RunOptions(progress=False))
+    original = json.loads((recorded / "report.json").read_text())
+    for name in FILES:
+        assert (tmp_path / "replay" / name).read_bytes() == (recorded / name).read_bytes(), name
+    assert len((recorded / "tracks.txt").read_text().splitlines()) > 60
+    assert report["tracking"] == original["tracking"]
+    assert report["detection"]["mIoU"] == pytest.approx(original["detection"]["mIoU"], abs=1e-3)
+    assert report["timing"]["replay"] is True and report["timing"]["e2e_fps"] >= 500
+    assert report["perception"]["detector"] == "replay:run"
+    assert report["perception"]["encoder"] == "recorded"
+    assert not (tmp_path / "replay" / "video.mp4").exists()
+
+
+def test_other_tracker_settings_change_the_tracks(recorded, tmp_path):
+    config = pipeline.default_config()
+    config["tracker"].update(n_init=1, max_age=1)
+    replay_run(recorded, tmp_path / "other", config, runner.RunOptions(progress=False))
+    assert (tmp_path / "other" / "tracks.txt").read_bytes() != \
+        (recorded / "tracks.txt").read_bytes()
+
+
+def test_the_cli_replays(recorded, tmp_path, capsys):
+    out = tmp_path / "cli"
+    assert paddysim_main(["run", "scenario", "two_farmers_overlap", "--replay", str(recorded),
+                          "--out", str(out), "--quiet"]) == 0
+    assert "replay" in capsys.readouterr().out
+    assert (out / "tracks.txt").read_bytes() == (recorded / "tracks.txt").read_bytes()
+
+
+@pytest.mark.parametrize("change, args, words", [
+    ("det.txt", [], ["lacks det.txt"]),
+    ("bad-det", [], ["det.txt, line 2", "'w' (column 5)"]),
+    (None, ["--detector", "oracle"], ["--detector changes what was recorded"]),
+    (None, ["--tracker", "none"], ["needs a tracker"]),
+    ("scenario", [], ["recorded from scenario 'two_farmers_overlap', not 'crossing_farmer'"]),
+])
+def test_bad_replays_are_refused_clearly(recorded, tmp_path, capsys, change, args, words):
+    run = tmp_path / "copy"
+    shutil.copytree(recorded, run)
+    name = "two_farmers_overlap"
+    if change == "det.txt":
+        (run / "det.txt").unlink()
+    elif change == "bad-det":
+        lines = (run / "det.txt").read_text().splitlines()
+        parts = lines[1].split(",")
+        parts[4] = "-5"
+        lines[1] = ",".join(parts)
+        (run / "det.txt").write_text("\n".join(lines) + "\n")
+    elif change == "scenario":
+        name = "crossing_farmer"
+    code = paddysim_main(["run", "scenario", name, "--replay", str(run), "--out",
+                          str(tmp_path / "out"), "--quiet", *args])
+    err = capsys.readouterr().err
+    assert code == 2 and all(w in err for w in words), err
+    assert "Traceback" not in err
+
+
+def test_sweep_replay_plans_and_runs_tracker_settings(recorded, tmp_path):
+    from paddysim.sweep import make_plan
+    from paddysim.sweep.worker import run_one
+    from perception.errors import InputError
+
+    plan = make_plan([], tmp_path / "sweep", settings=["tracker.max_age=1,30"],
+                     replay=[str(recorded)])
+    assert len(plan.specs) == 2 and all(s.replay for s in plan.specs)
+    rows = [run_one(spec) for spec in plan.specs]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    default = next(r for r in rows if r["tracker.max_age"] == 30)
+    original = json.loads((recorded / "report.json").read_text())["tracking"]
+    assert default["IDF1"] == pytest.approx(original["IDF1"], abs=1e-6)
+    with pytest.raises(InputError, match="tracker settings only"):
+        make_plan([], tmp_path / "s2", settings=["oracle.box_noise=0.1"], replay=[str(recorded)])
+    with pytest.raises(InputError, match="instead of --scenarios"):
+        make_plan(["crossing_farmer"], tmp_path / "s3", replay=[str(recorded)])
