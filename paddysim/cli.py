@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from perception.clitools import dispatch
+from perception.clitools import run_cli
 
 _COMMAND_MODULES = (
     "paddysim.commands.scenarios",
@@ -38,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return dispatch("paddysim", build_parser().parse_args(argv))
+    return run_cli("paddysim", build_parser(), argv)
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from perception.clitools import dispatch
+from perception.clitools import run_cli
 
 _COMMAND_MODULES = (
     "perception.detector.cli",
@@ -46,7 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    return dispatch("perception", parser.parse_args(argv))
+    return run_cli("perception", parser, argv)
 
 
 if __name__ == "__main__":

@@ -21,6 +21,21 @@ class CheckFailed(Exception):
     """A run that could not finish for a reason that is not bad input (exit code 1)."""
 
 
+def parse(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace | int:
+    """``parser.parse_args(argv)``, or the exit code argparse chose (2 for a bad flag, after
+    its one-line message; 0 for ``--help``) instead of raising SystemExit."""
+    try:
+        return parser.parse_args(argv)
+    except SystemExit as stop:
+        return stop.code if isinstance(stop.code, int) else 2
+
+
+def run_cli(prog: str, parser: argparse.ArgumentParser, argv: list[str] | None) -> int:
+    """Parse ``argv`` and :func:`dispatch` it: the whole of a ``main``."""
+    args = parse(parser, argv)
+    return args if isinstance(args, int) else dispatch(prog, args)
+
+
 def dispatch(prog: str, args: argparse.Namespace) -> int:
     """Run ``args.func(args)``; InputError → its message and exit 2, a failed check → 1."""
     try:

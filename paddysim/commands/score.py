@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
+from perception.clitools import add_scoring_arguments
 from perception.errors import InputError
 from perception.fileio import write_text_atomic
 from perception.metrics import score_files
@@ -20,6 +20,9 @@ from perception.metrics import score_files
 _TRACK_ROWS = ("MOTA", "MOTP", "IDF1", "HOTA", "DetA", "AssA", "IDSW", "Frag", "FP", "FN",
                "MT", "ML")
 _DET_ROWS = ("mIoU", "mIoU_matched", "precision", "recall", "AP50")
+_FILES = (("--gt", "gt.txt: frame,id,x,y,w,h,active,class,visibility"),
+          ("--tracks", "tracks: frame,id,x,y,w,h,conf,class,..."),
+          ("--dets", "detections: frame,-1,x,y,w,h,conf,class,... (optional)"))
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,23 +33,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Score a MOTChallenge ground-truth file against tracks (and detections). "
                     "GT below --min-visibility or --min-height, or with active=0, is don't-care.",
     )
-    p.add_argument("--gt", required=True, help="gt.txt: frame,id,x,y,w,h,active,class,visibility")
-    p.add_argument("--tracks", required=True, help="tracks: frame,id,x,y,w,h,conf,class,...")
-    p.add_argument("--dets", help="detections: frame,-1,x,y,w,h,conf,class,... (optional)")
-    p.add_argument("--min-visibility", type=float, default=0.25, metavar="F",
-                   help="GT visible below this fraction is don't-care (default 0.25)")
-    p.add_argument("--min-height", type=float, default=10.0, metavar="PX",
-                   help="GT boxes lower than this many pixels are don't-care (default 10)")
+    for flag, layout in _FILES:
+        p.add_argument(flag, required=flag != "--dets", help=layout)
+    add_scoring_arguments(p)
     p.add_argument("--json", dest="json_out", metavar="OUT", help="write the scores as JSON")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Score, print the table, write JSON if asked; 0 on success."""
-    for flag, value in (("--min-visibility", args.min_visibility),
-                        ("--min-height", args.min_height)):
-        if not math.isfinite(value) or value < 0:
-            raise InputError(f"{flag} is {value}; expected a finite number >= 0.")
     if args.json_out and not Path(args.json_out).resolve().parent.is_dir():
         raise InputError(f"--json {args.json_out}: its folder does not exist.")
     result = score_files(args.gt, args.tracks, args.dets, args.min_visibility, args.min_height)

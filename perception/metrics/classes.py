@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from perception.metrics.iou import box_iou_xywh
-from perception.metrics.sequence import frame_index
+from perception.metrics.sequence import frame_pairs
 
 CLASS_NAMES: dict[int, str] = {1: "person", 2: "water_buffalo"}
 """File class id -> name."""
@@ -53,11 +53,7 @@ def attribute_by_overlap(
     class_ids = np.array(sorted(CLASS_NAMES))
     keys, group = np.unique(np.asarray(hyp_groups), return_inverse=True)
     score = np.zeros((len(keys), len(class_ids)))
-    num_frames = int(max(gt_frames.max(initial=0), hyp_frames.max(initial=0)))
-    for g, h in zip(frame_index(gt_frames, num_frames), frame_index(hyp_frames, num_frames),
-                    strict=True):
-        if len(g) == 0 or len(h) == 0:
-            continue
+    for g, h in frame_pairs(gt_frames, hyp_frames):
         iou = box_iou_xywh(gt_boxes[g], hyp_boxes[h])
         for c, cid in enumerate(class_ids):
             of_class = gt_classes[g] == cid

@@ -23,7 +23,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from perception.metrics.iou import box_iou_xywh
-from perception.metrics.sequence import frame_index
+from perception.metrics.sequence import frame_pairs
 
 _EPS = np.finfo(float).eps
 
@@ -73,11 +73,7 @@ def match_detections(
     n_gt, n_det = len(gt_frames), len(det_frames)
     strict, hit_iou = np.zeros(n_gt), np.zeros(n_gt)
     gt_hit, det_hit, voc_tp = np.zeros(n_gt, bool), np.zeros(n_det, bool), np.zeros(n_det, bool)
-    num_frames = int(max(gt_frames.max(initial=0), det_frames.max(initial=0)))
-    for g, d in zip(frame_index(gt_frames, num_frames), frame_index(det_frames, num_frames),
-                    strict=True):
-        if len(g) == 0 or len(d) == 0:
-            continue
+    for g, d in frame_pairs(gt_frames, det_frames):
         iou = box_iou_xywh(gt_boxes[g], det_boxes[d])
         rows, cols = linear_sum_assignment(-iou)
         strict[g[rows]] = iou[rows, cols]

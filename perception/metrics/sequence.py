@@ -14,6 +14,7 @@ thus neither a hit nor a miss, and the box that covers it is no false positive.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +40,19 @@ def frame_index(frames: np.ndarray, num_frames: int) -> list[np.ndarray]:
     order = np.argsort(frames, kind="stable")
     bounds = np.searchsorted(frames[order], np.arange(1, num_frames + 2))
     return [order[bounds[t] : bounds[t + 1]] for t in range(num_frames)]
+
+
+def frame_pairs(a_frames: np.ndarray, b_frames: np.ndarray
+                ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Row indices ``(a_rows, b_rows)`` of every frame where both sides have rows, in frame
+    order (frames count from 1; see :func:`frame_index`)."""
+    a_frames = np.asarray(a_frames, dtype=np.int64).reshape(-1)
+    b_frames = np.asarray(b_frames, dtype=np.int64).reshape(-1)
+    num_frames = int(max(a_frames.max(initial=0), b_frames.max(initial=0)))
+    for a, b in zip(frame_index(a_frames, num_frames), frame_index(b_frames, num_frames),
+                    strict=True):
+        if len(a) and len(b):
+            yield a, b
 
 
 def dont_care_keep(

@@ -16,6 +16,21 @@ def _budget(text: str) -> int | None:
     return int(text)
 
 
+# (TrackerConfig field, flag type, help): one flag each, defaults from TrackerConfig
+_TRACK_FLAGS = (
+    ("min_confidence", float, None),
+    ("max_cosine_distance", float, None),
+    ("nn_budget", _budget,
+     "gallery size per track; 'none' (default, as deep_sort_app.py) = unbounded"),
+    ("max_age", int, "misses before deletion (default 30, the paper's A_max)"),
+    ("n_init", int, None),
+    ("max_iou_distance", float, None),
+    ("nms_max_overlap", float, None),
+    ("min_detection_height", float, None),
+    ("lambda_motion", float, "Eq. 7 weight of the Mahalanobis distance (0 = reference)"),
+)
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this package's sub-commands to ``perception``."""
     p = subparsers.add_parser(
@@ -27,30 +42,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--dets", required=True, help="detection file (.txt/.csv or .npy)")
     p.add_argument("--out", required=True, help="hypotheses file to write")
-    p.add_argument("--min-confidence", type=float, default=_D.min_confidence)
-    p.add_argument("--max-cosine-distance", type=float, default=_D.max_cosine_distance)
-    p.add_argument(
-        "--nn-budget",
-        type=_budget,
-        default=_D.nn_budget,
-        help="gallery size per track; 'none' (default, as deep_sort_app.py) = unbounded",
-    )
-    p.add_argument(
-        "--max-age",
-        type=int,
-        default=_D.max_age,
-        help="misses before deletion (default 30, the paper's A_max)",
-    )
-    p.add_argument("--n-init", type=int, default=_D.n_init)
-    p.add_argument("--max-iou-distance", type=float, default=_D.max_iou_distance)
-    p.add_argument("--nms-max-overlap", type=float, default=_D.nms_max_overlap)
-    p.add_argument("--min-detection-height", type=float, default=_D.min_detection_height)
-    p.add_argument(
-        "--lambda-motion",
-        type=float,
-        default=_D.lambda_motion,
-        help="Eq. 7 weight of the Mahalanobis distance (0 = reference)",
-    )
+    for name, kind, help_text in _TRACK_FLAGS:
+        p.add_argument("--" + name.replace("_", "-"), type=kind, default=getattr(_D, name),
+                       help=help_text)
     p.set_defaults(func=_track)
 
     t = subparsers.add_parser(
@@ -77,17 +71,7 @@ def _track(args: argparse.Namespace) -> int:
     from perception.tracking.mot_app import track_file
 
     try:
-        config = TrackerConfig(
-            min_confidence=args.min_confidence,
-            nms_max_overlap=args.nms_max_overlap,
-            min_detection_height=args.min_detection_height,
-            max_cosine_distance=args.max_cosine_distance,
-            nn_budget=args.nn_budget,
-            max_age=args.max_age,
-            n_init=args.n_init,
-            max_iou_distance=args.max_iou_distance,
-            lambda_motion=args.lambda_motion,
-        )
+        config = TrackerConfig(**{name: getattr(args, name) for name, _, _ in _TRACK_FLAGS})
     except ValueError as err:
         raise InputError(f"bad tracker option: {err}.") from None
     track_file(args.dets, args.out, config)
@@ -97,15 +81,8 @@ def _track(args: argparse.Namespace) -> int:
 def _train_encoder(args: argparse.Namespace) -> int:
     from perception.tracking.encoder_train import TrainConfig, train_to_folder
 
-    config = TrainConfig(
-        epochs=args.epochs,
-        batch_size=args.batch_size,
-        lr=args.lr,
-        loss=args.loss,
-        held_out=args.held_out,
-        seed=args.seed,
-        threads=args.threads,
-    )
+    names = ("epochs", "batch_size", "lr", "loss", "held_out", "seed", "threads")
+    config = TrainConfig(**{name: getattr(args, name) for name in names})
     metrics = train_to_folder(args.crops, args.out, config, quiet=args.quiet)
     if not args.quiet:
         print(
