@@ -61,7 +61,6 @@ class RecordedRun:
             raise InputError(f"{self.dir / 'det.txt'}: frame {int(rows[-1, 0])} is past the "
                              f"run's {self.frames} frames (report.json)")
         self._dets, self._feats = recorded_detections(rows)
-        self._dim = rows.shape[1] - 10
         self._bounds = np.searchsorted(rows[:, 0], np.arange(1, self.frames + 2))
         self._gts = _ground_truth(self.dir / "gt.jsonl", self.frames)
 
@@ -70,6 +69,11 @@ class RecordedRun:
         ``(N, D)`` float32 features (None when the run recorded none)."""
         a, b = int(self._bounds[frame_no - 1]), int(self._bounds[frame_no])
         return self._dets[a:b], None if self._feats is None else self._feats[a:b]
+
+    @property
+    def has_features(self) -> bool:
+        """Whether det.txt carries appearance features (columns 11 on)."""
+        return self._feats is not None
 
     def ground_truth(self, frame_no: int) -> list[GroundTruth]:
         return self._gts.get(frame_no, [])
@@ -147,7 +151,7 @@ class ReplayStage:
         if self.tracker is None:
             raise InputError("--replay: needs a tracker (tracker.kind is none)")
         self.info = {"detector": f"replay:{run.dir.name}",
-                     "encoder": "recorded" if run._feats is not None else "constant",
+                     "encoder": "recorded" if run.has_features else "constant",
                      "tracker": self.tracker.name}
         self._track_s: list[float] = []
 
