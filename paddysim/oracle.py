@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
+
 
 @dataclass
 class OracleConfig:
@@ -24,8 +26,8 @@ class OracleConfig:
     miss_rate: float = 0.0
     false_positives: float = 0.0
     score: float = 0.95
-    min_visibility: float = 0.25
-    min_height: float = 10.0
+    min_visibility: float = MIN_VISIBILITY
+    min_height: float = MIN_HEIGHT
 
 
 class OracleDetector:

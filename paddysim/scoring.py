@@ -10,7 +10,7 @@ import numpy as np
 
 from perception.metrics import score_arrays
 from perception.metrics.detection import match_detections
-from perception.metrics.score import gt_classes_and_care
+from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY, gt_classes_and_care
 from perception.mot_io import rows_from_array
 
 
@@ -46,7 +46,8 @@ class RunRecorder:
         return gt, dets, tracks
 
 
-def score_run(rec: RunRecorder, min_visibility: float = 0.25, min_height: float = 10.0,
+def score_run(rec: RunRecorder, min_visibility: float = MIN_VISIBILITY,
+              min_height: float = MIN_HEIGHT,
               with_tracks: bool = True) -> dict:
     """``{"detection": {...}, "tracking": {...}}`` for the recorded run."""
     gt, dets, tracks = rec.arrays()
