@@ -117,13 +117,17 @@ def recorded_detections(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray | None
 
 def as_recorded(detections: np.ndarray, features: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """Detections and features as their ``det.txt`` rows read back (see the module doc)."""
-    lines = detection_lines(1, detections, features)
+    """Detections and features as their ``det.txt`` rows read back (see the module doc):
+    ``(N, 6)`` float64 and ``(N, D)`` float32 (None without features). Features are not
+    formatted here: nine significant digits give a float32 back exactly, so the float32
+    cast is what the file reads back."""
+    feats = None if features is None else np.asarray(features, dtype=np.float32)
+    lines = detection_lines(1, detections)
     if not lines:
-        dim = None if features is None else np.zeros((0, np.shape(features)[-1]), np.float32)
-        return np.zeros((0, 6)), dim
-    return recorded_detections(np.array([[float(t) for t in line.split(",")]
-                                         for line in lines]))
+        return np.zeros((0, 6)), feats
+    dets, _ = recorded_detections(np.array([[float(t) for t in line.split(",")]
+                                            for line in lines]))
+    return dets, feats
 
 
 # ---------------------------------------------------------------- reading
