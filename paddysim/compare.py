@@ -24,7 +24,7 @@ COLUMNS = [("IDSW", "tracking.IDSW"), ("IDF1", "tracking.IDF1"), ("HOTA", "track
 def parse_compare(text: str, base: dict) -> tuple[str, list]:
     """``KEY=v1,v2,…`` → (key, parsed values); each value is checked on a copy of ``base``
     (an unknown key is an InputError naming it)."""
-    from paddysim.commands.run import parse_value
+    from paddysim.settings import parse_value
 
     key, sep, values = text.partition("=")
     key = key.strip()

@@ -41,7 +41,7 @@ THIRD_IMAGES, THIRD_SEED = 4800, 3
 # pool of fresh scenes at 3 frames per episode (the first 1771 episodes of seed 11), scored
 # on a third held-out set at 5 frames per episode. Its A/B rows train for one epoch over
 # the same 2,400 images (of the pool's first 1222 episodes) from the same start.
-SIM_IMAGES, SIM_SEED, SIM_EPOCHS = 5313, 11, 7
+SIM_IMAGES, SIM_SEED, SIM_EPOCHS = 5313, 11, 11
 HELDOUT3_IMAGES, HELDOUT3_SEED = 300, 5001
 AB_IMAGES = 3666
 AB_ROWS: dict[str, list[str]] = {

@@ -12,9 +12,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from paddysim.commands.run import parse_value
+from paddysim.settings import apply_settings
 from perception.errors import InputError
-from perception.tracking.registry import BUILTIN_TRACKERS
 
 OBS = ("ground_truth", "tracks", "image", "pem")
 
@@ -43,7 +42,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="env setting, e.g. step_aside.enabled=true, action=discrete or "
                         "perception.oracle.miss_rate=0.2")
-    p.add_argument("--tracker", choices=list(BUILTIN_TRACKERS), default=None,
+    p.add_argument("--tracker", default=None, metavar="KIND",
                    help="tracker variant for --obs tracks (default: the env's, deepsort)")
     p.add_argument("--json", dest="json_out", default=None, help="also write the JSON here")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -52,24 +51,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def env_config(args: argparse.Namespace) -> dict:
     """The env config from the flags (``--set`` keys are checked against the defaults)."""
-    from paddysim import pipeline
     from paddysim.envs.config import default_config
-    from paddysim.envs.paddy_avoid import perception_config
+    from paddysim.envs.paddy_avoid import env_perception_config
 
     config = default_config()
-    config["perception"] = perception_config(None)
+    config["perception"] = env_perception_config(None)
     config["perception"]["pem"] = None  # obs="pem": the model file (None: the shipped one)
     config["scenario"] = args.scenario
     if getattr(args, "tracker", None):
         config["perception"]["tracker"]["kind"] = args.tracker
-    for item in args.settings:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise InputError(f"--set {item!r}: expected KEY=VALUE")
-        if key.strip() in ("obs", "scenario"):
-            raise InputError(f"--set {key.strip()}: use --{key.strip()} instead")
-        pipeline.set_dotted(config, key.strip(), parse_value(value))
-    return config
+    return apply_settings(config, args.settings, forbidden=("obs", "scenario"))
 
 
 def main(args: argparse.Namespace) -> int:

@@ -11,10 +11,9 @@ from datetime import datetime
 from pathlib import Path
 
 from paddysim import runner, suite
-from paddysim.commands.run import perception_config
+from paddysim.commands.options import add_perception_arguments, config_from_flags
 from paddysim.scenario import available, load_scenario
 from perception.errors import InputError
-from perception.tracking.registry import BUILTIN_TRACKERS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -25,13 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, help="output folder (default runs/suite-STAMP)")
     p.add_argument("--junit", default=None, help="also write JUnit XML here")
     p.add_argument("--video", action="store_true", help="write videos (off by default)")
-    p.add_argument("--detector", choices=["yolo", "oracle"], default="yolo")
-    p.add_argument("--weights", default=None)
-    p.add_argument("--tracker", choices=list(BUILTIN_TRACKERS), default="deepsort",
-                   help="tracker variant (perception.tracking.registry); = --set tracker.kind")
-    p.add_argument("--encoder", choices=["auto", "cnn", "histogram", "constant"],
-                   default="auto")
-    p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE")
+    add_perception_arguments(p)
     p.add_argument("--compare", default=None, metavar="KEY=v1,v2,...",
                    help="run the scenarios under each value of one --set key and write one "
                         "table scenario x setting (compare.md, compare.json)")
@@ -51,7 +44,7 @@ def select(args: argparse.Namespace) -> list:
 
 def main(args: argparse.Namespace) -> int:
     scenarios = select(args)
-    config = perception_config(args)
+    config = config_from_flags(args)
     if args.compare:  # bad input before any run
         from paddysim.compare import parse_compare
 

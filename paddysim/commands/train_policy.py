@@ -30,10 +30,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def main(args: argparse.Namespace) -> int:
     from paddysim import pipeline
-    from paddysim.commands.run import parse_value
     from paddysim.envs import family
     from paddysim.envs.config import merge
     from paddysim.scenario import load_scenario
+    from paddysim.settings import parse_value
 
     try:
         import stable_baselines3  # noqa: F401

@@ -28,7 +28,7 @@ from perception.errors import InputError
 DISCRETE_ACTIONS = ("go", "slow", "stop")
 
 
-def perception_config(user: dict | None) -> dict:
+def env_perception_config(user: dict | None) -> dict:
     """Pipeline settings for ``obs="tracks"``: the pipeline's defaults, with a noisy oracle
     detector when the shipped YOLO weights are missing, then the user's settings."""
     base = perception_pipeline.default_config()
@@ -139,7 +139,7 @@ class PaddyAvoidEnv(gym.Env):
         self._renders = self.obs_mode in ("tracks", "image") or render_mode == "rgb_array"
         user_perception = dict(cfg["perception"] or {})
         pem_file = user_perception.pop("pem", None)
-        checked = perception_config(user_perception)  # a bad key fails in every mode
+        checked = env_perception_config(user_perception)  # a bad key fails in every mode
         self._perception_cfg = checked if self.obs_mode == "tracks" else None
         self._pem_model = PerceptionErrorModel.load(pem_file) if self.obs_mode == "pem" \
             else None

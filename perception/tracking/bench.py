@@ -24,8 +24,8 @@ import time
 
 import numpy as np
 
+from perception.fileio import write_text_atomic as atomic_write_text
 from perception.tracking.config import TrackerConfig
-from perception.tracking.mot_io import atomic_write_text
 from perception.tracking.tracker import Tracker
 
 SIZES = (5, 20, 50)
@@ -100,9 +100,9 @@ def _time_peer(frames: list, warmup: int) -> float:
 
 
 def _time_variant(kind: str, frames: list, warmup: int) -> float:
-    from perception.tracking.registry import build_tracker
+    from perception.tracking.registry import build_variant
 
-    tracker = build_tracker(kind, BENCH_CONFIG)
+    tracker = build_variant(kind, BENCH_CONFIG)
     times = []
     for tlwh, scores, classes, feats in frames:
         t0 = time.perf_counter_ns()
@@ -117,9 +117,9 @@ def _time_trackers_peer(kind: str, frames: list, warmup: int) -> float:
     import supervision as sv
 
     from perception.tracking.peers import peer_tracker
-    from perception.tracking.registry import build_tracker
+    from perception.tracking.registry import build_variant
 
-    tracker = peer_tracker(kind, build_tracker(kind, BENCH_CONFIG).config)
+    tracker = peer_tracker(kind, build_variant(kind, BENCH_CONFIG).config)
     times = []
     for tlwh, scores, _, _ in frames:
         dets = sv.Detections(xyxy=np.c_[tlwh[:, :2], tlwh[:, :2] + tlwh[:, 2:]].astype(np.float32),

@@ -1,10 +1,19 @@
-"""Tracker variants by name: ``build_tracker(kind, config)``.
+"""The one place a tracker kind becomes a tracker: :func:`build_tracker`.
 
-``config`` is the ``tracker.*`` settings dict (``paddysim``'s ``--set tracker.KEY=…``);
-each factory takes the keys it knows and ignores the others, and a key set to ``None``
-means "this variant's default". Every tracker built here has ``update(boxes (N, 4) xyxy,
-scores (N,), classes (N,), features (N, D) | None, camera=None) -> [TrackOutput]``,
-``update_tlwh`` (the same with x, y, w, h boxes) and ``apply_ego_motion(H (3, 3))``.
+``BUILTIN_TRACKERS`` maps a kind to a factory ``(config: dict) -> object``; ``none`` means
+no tracker; ``python:MODULE_OR_FILE.py:FACTORY`` loads a plug-in (:mod:`perception.plugins`).
+Whatever the kind, the result is a :class:`TrackerAdapter`, which drives the tracker
+through the plug-in signature
+
+    ``update(boxes (N, 6) x1, y1, x2, y2, score, class; features (N, D) | None; image)``
+
+and hands back a list of :class:`~perception.tracking.track.TrackOutput`. A tracker whose
+``update`` also takes ``camera`` gets the frame's calibration, and one with
+``apply_ego_motion(H (3, 3))`` gets the camera's image motion between frames.
+
+``config`` is the ``tracker.*`` settings dict (``paddysim``'s ``--set tracker.KEY=…``); each
+built-in factory takes the keys it knows and ignores the others, and a key set to ``None``
+means "this variant's default".
 
 | name | module | paper |
 |---|---|---|
@@ -12,54 +21,84 @@ scores (N,), classes (N,), features (N, D) | None, camera=None) -> [TrackOutput]
 | ``sort`` | ``sort`` | Bewley et al. 2016 (no appearance) |
 | ``bytetrack`` | ``bytetrack`` | Zhang et al. 2022 (second association, low scores) |
 | ``strongsort`` | ``strongsort`` | Du et al. 2023 (EMA, NSA, fused cost, no cascade) |
-| ``none`` | | no tracker (detection only): ``None`` |
 """
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from dataclasses import fields
 
-__all__ = ["BUILTIN_TRACKERS", "build_tracker", "uses_appearance"]
+import numpy as np
+
+from perception.errors import InputError
+from perception.plugins import build_plugin, is_plugin, plugin_name
+from perception.tracking.track import TrackOutput
+
+__all__ = ["BUILTIN_TRACKERS", "PluginError", "TrackerAdapter", "build_tracker", "build_variant",
+           "tracker_kinds", "uses_appearance"]
 
 
-def _pick(cls, config: dict, rename: dict[str, str] | None = None) -> dict:
-    """The dataclass ``cls``'s fields found in ``config`` (not None), under their names."""
-    rename = rename or {}
-    names = {f.name for f in fields(cls)}
-    out = {}
-    for key, value in config.items():
-        name = rename.get(key, key)
-        if name in names and value is not None:
-            out[name] = value
-    return out
+class PluginError(InputError):
+    """A plug-in failed or broke its contract while running (its name is in the message)."""
 
 
-def _deepsort(config: dict):
+def _pick(cls, config: dict, drop: frozenset[str] = frozenset({"camera"})) -> dict:
+    """The dataclass ``cls``'s fields found in ``config`` (not None)."""
+    names = {f.name for f in fields(cls)} - drop
+    return {k: v for k, v in config.items() if k in names and v is not None}
+
+
+class BuiltinTracker:
+    """A built-in variant (``update(boxes (N, 4) xyxy, scores, classes, features,
+    camera=None)``) behind the plug-in signature."""
+
+    def __init__(self, tracker: object) -> None:
+        self.tracker = tracker
+
+    def update(self, boxes: np.ndarray, features: np.ndarray | None, image: np.ndarray | None,
+               camera=None) -> list[TrackOutput]:
+        """One frame; ``boxes`` ``(N, 6)``; ``image`` is not used."""
+        return self.tracker.update(boxes[:, :4], boxes[:, 4], boxes[:, 5].astype(np.int64),  # type: ignore[attr-defined]
+                                   features, camera=camera)
+
+    def apply_ego_motion(self, transform: np.ndarray) -> None:
+        """Warp the tracks' predicted states by the camera's image motion ``(3, 3)``."""
+        self.tracker.apply_ego_motion(transform)  # type: ignore[attr-defined]
+
+
+def _built(make: Callable[[], object]) -> BuiltinTracker:
+    try:
+        return BuiltinTracker(make())
+    except (TypeError, ValueError) as err:
+        raise InputError(f"tracker settings: {err}") from None
+
+
+def _deepsort(config: dict) -> BuiltinTracker:
     from perception.tracking.config import TrackerConfig
     from perception.tracking.tracker import Tracker
 
-    return Tracker(TrackerConfig(**_pick(TrackerConfig, config)))
+    return _built(lambda: Tracker(TrackerConfig(**_pick(TrackerConfig, config))))
 
 
-def _strongsort(config: dict):
+def _strongsort(config: dict) -> BuiltinTracker:
     from perception.tracking.strongsort import StrongSortConfig, StrongSortTracker
 
-    return StrongSortTracker(StrongSortConfig(**_pick(StrongSortConfig, config)))
+    return _built(lambda: StrongSortTracker(StrongSortConfig(**_pick(StrongSortConfig, config))))
 
 
-def _sort(config: dict):
+def _sort(config: dict) -> BuiltinTracker:
     from perception.tracking.sort import SortConfig, SortTracker
 
     cfg = _pick(SortConfig, config)
     cfg.setdefault("new_track_confidence", cfg.get("min_confidence", 0.25))
-    return SortTracker(SortConfig(**cfg))
+    return _built(lambda: SortTracker(SortConfig(**cfg)))
 
 
-def _bytetrack(config: dict):
+def _bytetrack(config: dict) -> BuiltinTracker:
     from perception.tracking.bytetrack import ByteTrackConfig, ByteTracker
 
-    return ByteTracker(ByteTrackConfig(**_pick(ByteTrackConfig, config)))
+    return _built(lambda: ByteTracker(ByteTrackConfig(**_pick(ByteTrackConfig, config))))
 
 
 BUILTIN_TRACKERS: dict[str, Callable[[dict], object]] = {
@@ -67,29 +106,128 @@ BUILTIN_TRACKERS: dict[str, Callable[[dict], object]] = {
     "sort": _sort,
     "bytetrack": _bytetrack,
     "strongsort": _strongsort,
-    "none": lambda config: None,
 }
 
 _APPEARANCE = {"deepsort", "strongsort"}
 
 
 def uses_appearance(kind: str) -> bool:
-    """Whether ``kind`` reads descriptors (the caller may skip the encoder otherwise)."""
-    return kind in _APPEARANCE
+    """Whether ``kind`` reads descriptors (the caller may skip the encoder otherwise);
+    a plug-in is assumed to."""
+    return kind in _APPEARANCE or is_plugin(kind)
 
 
-def build_tracker(kind: str, config: dict) -> object | None:
-    """The tracker ``kind`` configured from ``config`` (``None`` for ``"none"``).
+def build_variant(kind: str, config: dict) -> object:
+    """The built-in variant's own object (its ``update(boxes xyxy, scores, classes,
+    features)``, ``update_tlwh`` and ``config``), for tools that drive it directly
+    (``perception track``, the bench)."""
+    factory = BUILTIN_TRACKERS.get(kind)
+    if factory is None:
+        raise InputError(f"tracker.kind: {kind!r} is not one of {', '.join(BUILTIN_TRACKERS)}")
+    return factory({k: v for k, v in config.items() if k != "kind"}).tracker  # type: ignore[attr-defined]
 
-    Raises:
-        ValueError: an unknown ``kind`` (the message lists the known ones) or a bad value.
+
+def tracker_kinds() -> list[str]:
+    """The kinds :func:`build_tracker` knows, for messages and ``--help``."""
+    return [*BUILTIN_TRACKERS, "none", "python:MODULE_OR_FILE.py:FACTORY"]
+
+
+def build_tracker(kind: str, config: dict) -> TrackerAdapter | None:
+    """The tracker of ``kind`` made from the ``tracker.*`` settings ``config``; ``None`` for
+    ``none``. An unknown kind or a plug-in that does not load is an InputError."""
+    settings = {k: v for k, v in config.items() if k != "kind"}
+    if kind == "none":
+        return None
+    if is_plugin(kind):
+        obj = build_plugin(kind, settings, "tracker.kind", "update")
+        return TrackerAdapter(obj, plugin_name(kind), plugin=True)
+    factory = BUILTIN_TRACKERS.get(kind)
+    if factory is None:
+        raise InputError(f"tracker.kind: {kind!r} is not one of {', '.join(tracker_kinds())}")
+    return TrackerAdapter(factory(settings), kind, plugin=False)
+
+
+class TrackerAdapter:
+    """Any tracker behind one call: ``update(boxes (N, 6), features | None, image, camera)``.
+
+    A plug-in's result is checked and normalised: a sequence of objects (or mappings) with
+    ``track_id`` (or ``id``) and ``box`` (xyxy px), or an ``(M, 5)`` / ``(M, 6)`` array
+    ``id, x1, y1, x2, y2[, class]``. Its exceptions become a :class:`PluginError` naming it.
     """
+
+    def __init__(self, tracker: object, name: str, plugin: bool) -> None:
+        self.tracker, self.name, self.plugin = tracker, name, plugin
+        try:
+            params = inspect.signature(tracker.update).parameters  # type: ignore[attr-defined]
+        except (TypeError, ValueError):
+            params = {}
+        self._camera = "camera" in params
+
+    def update(self, boxes: np.ndarray, features: np.ndarray | None,
+               image: np.ndarray | None = None, camera=None) -> list:
+        """One frame: ``boxes`` ``(N, 6)`` x1, y1, x2, y2, score, class (px; class from 0);
+        ``features`` ``(N, D)`` or None; ``image`` RGB ``(H, W, 3)`` uint8 (None in replay)."""
+        extra = {"camera": camera} if self._camera else {}
+        if not self.plugin:
+            return self.tracker.update(boxes, features, image, **extra)  # type: ignore[attr-defined]
+        try:
+            out = self.tracker.update(boxes, features, image, **extra)  # type: ignore[attr-defined]
+        except Exception as err:  # noqa: BLE001 - the plug-in's own failure, named
+            raise PluginError(f"tracker plug-in {self.name}: update() raised "
+                              f"{type(err).__name__}: {err}") from None
+        return normalise_tracks(out, self.name)
+
+    @property
+    def supports_ego_motion(self) -> bool:
+        """Whether the tracker can take the camera's image motion."""
+        return hasattr(self.tracker, "apply_ego_motion")
+
+    def apply_ego_motion(self, transform: np.ndarray) -> None:
+        """Hand the camera's image motion ``(3, 3)`` since the last frame to the tracker
+        (before :meth:`update`); a tracker without ``apply_ego_motion`` ignores it."""
+        if self.supports_ego_motion:
+            self.tracker.apply_ego_motion(transform)  # type: ignore[attr-defined]
+
+
+def _output(track_id: object, box: object, class_id: object, name: str) -> TrackOutput:
     try:
-        factory = BUILTIN_TRACKERS[kind]
-    except KeyError:
-        raise ValueError(f"tracker.kind: {kind!r} is not one of "
-                         f"{', '.join(BUILTIN_TRACKERS)}") from None
-    try:
-        return factory(dict(config))
-    except TypeError as err:
-        raise ValueError(f"tracker settings: {err}") from None
+        x1, y1, x2, y2 = (float(v) for v in np.asarray(box, dtype=np.float64).reshape(4))
+        tid = int(track_id)  # type: ignore[call-overload]
+    except (TypeError, ValueError):
+        raise PluginError(f"tracker plug-in {name}: a track needs an integer id and a box of "
+                          f"4 numbers x1, y1, x2, y2; got id {track_id!r}, box {box!r}") from None
+    if not all(np.isfinite((x1, y1, x2, y2))):
+        raise PluginError(f"tracker plug-in {name}: track {tid} has a non-finite box")
+    cls = int(class_id) if class_id is not None else -1  # type: ignore[call-overload]
+    return TrackOutput(tid, (x1, y1, x2, y2), cls, ((x1 + x2) / 2, (y1 + y2) / 2), 0, 0,
+                       "confirmed", None, (x1, y1, x2 - x1, y2 - y1))
+
+
+def normalise_tracks(out: object, name: str) -> list[TrackOutput]:
+    """A plug-in's ``update`` result as TrackOutputs (see :class:`TrackerAdapter`)."""
+    if out is None:
+        return []
+    if isinstance(out, np.ndarray):
+        if out.ndim != 2 or out.shape[1] not in (5, 6):
+            raise PluginError(f"tracker plug-in {name}: update() returned an array of shape "
+                              f"{out.shape}; expected (M, 5) or (M, 6) id, x1, y1, x2, y2"
+                              "[, class]")
+        return [_output(r[0], r[1:5], r[5] if len(r) > 5 else None, name) for r in out.tolist()]
+    if not hasattr(out, "__iter__"):
+        raise PluginError(f"tracker plug-in {name}: update() returned {type(out).__name__}; "
+                          "expected a list of tracks or an (M, 5) array")
+    tracks = []
+    for t in out:  # type: ignore[attr-defined]
+        if isinstance(t, TrackOutput):
+            tracks.append(t)
+        elif isinstance(t, dict):
+            tracks.append(_output(t.get("track_id", t.get("id")), t.get("box"),
+                                  t.get("class_id"), name))
+        elif hasattr(t, "box"):
+            tracks.append(_output(getattr(t, "track_id", getattr(t, "id", None)), t.box,
+                                  getattr(t, "class_id", None), name))
+        else:
+            raise PluginError(f"tracker plug-in {name}: update() returned {type(t).__name__} "
+                              "items; expected objects or dicts with track_id and box, or an "
+                              "(M, 5) array")
+    return tracks

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from perception.mot_io import xyxy_to_xywh
 from perception.tracking import box_kalman
 from perception.tracking.config import pin_blas
-from perception.tracking.detection import xyxy_to_tlwh
 from perception.tracking.ego_motion import check_transform, warp_xyxy_states
 from perception.tracking.ground_projection import CameraModel, ground_positions
 from perception.tracking.track import TrackOutput
@@ -219,7 +219,7 @@ class SortTracker:
         if camera is not None:
             ground = [None if g[0] != g[0] else (g[0], g[1])
                       for g in ground_positions(camera, picked).tolist()]
-        tlwh = xyxy_to_tlwh(picked).tolist()
+        tlwh = xyxy_to_xywh(picked).tolist()
         out = []
         for (_, rec), (x1, y1, x2, y2), g, tl in zip(rows, picked.tolist(), ground, tlwh,
                                                     strict=True):

@@ -11,7 +11,8 @@ from perception.tracking.bench import make_frames
 from perception.tracking.bytetrack import ByteTrackConfig
 from perception.tracking.ego_motion import read_transforms, warp_xyah_states, warp_xyxy_states
 from perception.tracking.peers import peer_status, run_ours, run_peer
-from perception.tracking.registry import BUILTIN_TRACKERS, build_tracker
+from perception.errors import InputError
+from perception.tracking.registry import BUILTIN_TRACKERS, build_tracker, build_variant
 from perception.tracking.sort import SortConfig
 
 
@@ -32,7 +33,7 @@ def _scene() -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 def _ids(kind: str, config: dict) -> list[list[int]]:
-    tracker = build_tracker(kind, config)
+    tracker = build_variant(kind, config)
     out = []
     for boxes, scores in _scene():
         tracks = tracker.update(boxes, scores, np.zeros(len(scores), int), None)
@@ -71,18 +72,27 @@ def test_strongsort_with_upgrades_off_is_deepsort() -> None:
            "lambda_motion": 0.0}
     rows = {}
     for kind, cfg in (("deepsort", {"min_confidence": 0.0}), ("strongsort", off)):
-        tracker = build_tracker(kind, cfg)
+        tracker = build_variant(kind, cfg)
         rows[kind] = [(o.track_id, o.tlwh) for f in frames for o in tracker.update_tlwh(*f)]
     assert rows["deepsort"] == rows["strongsort"] and len(rows["deepsort"]) > 500
 
 
 def test_registry() -> None:
-    assert set(BUILTIN_TRACKERS) >= {"deepsort", "sort", "bytetrack", "strongsort", "none"}
+    assert set(BUILTIN_TRACKERS) >= {"deepsort", "sort", "bytetrack", "strongsort"}
     assert build_tracker("none", {}) is None
-    with pytest.raises(ValueError, match="not one of"):
+    with pytest.raises(InputError, match="not one of"):
         build_tracker("kalman", {})
-    with pytest.raises(ValueError, match="n_init"):
+    with pytest.raises(InputError, match="n_init"):
         build_tracker("sort", {"n_init": 0})
+    # every variant behind the plug-in signature: (N, 6) boxes, features, image
+    boxes = np.array([[10.0, 10.0, 50.0, 90.0, 0.9, 0.0]])
+    for kind in BUILTIN_TRACKERS:
+        adapter = build_tracker(kind, {"n_init": 1})
+        assert adapter.supports_ego_motion
+        adapter.apply_ego_motion(np.eye(3))
+        for _ in range(3):  # confirmed by the third frame, whatever the variant's rule
+            out = adapter.update(boxes, np.ones((1, 8), np.float32), None)
+        assert [t.track_id for t in out] == [1], kind
 
 
 def _peer_frames(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -99,7 +109,7 @@ def _peer_frames(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
 @pytest.mark.parametrize("kind", ["sort", "bytetrack"])
 @pytest.mark.parametrize("n", [5, 20])
 def test_same_tracks_as_the_trackers_package(kind: str, n: int, tmp_path) -> None:
-    from perception.tracking.mot_io import read_detections
+    from perception.mot_io import read_detections
 
     frames = _peer_frames(n, seed=n + 7)
     # through a MOTChallenge detection file, as `perception track` reads it
