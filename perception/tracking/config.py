@@ -25,6 +25,20 @@ def pin_blas(threads: int | None) -> None:
     _BLAS_PINNED.append(threadpool_limits(limits=threads, user_api="blas"))
 
 
+def check_at_least(name: str, value: float | None, low: float, none_ok: bool = False) -> None:
+    """``ValueError`` unless ``value >= low`` (or ``None`` where ``none_ok``)."""
+    if value is None and none_ok:
+        return
+    if value is None or value < low:
+        raise ValueError(f"{name} must be >= {low:g}{' or None' if none_ok else ''}, got {value}")
+
+
+def check_unit(name: str, value: float) -> None:
+    """``ValueError`` unless ``0 <= value <= 1``."""
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"{name} must be in [0, 1], got {value}")
+
+
 @dataclass
 class TrackerConfig:
     """Parameters of :class:`perception.tracking.Tracker`.
@@ -58,11 +72,7 @@ class TrackerConfig:
     blas_threads: int | None = 1
 
     def __post_init__(self) -> None:
-        if self.max_age < 1:
-            raise ValueError(f"max_age must be >= 1, got {self.max_age}")
-        if self.n_init < 1:
-            raise ValueError(f"n_init must be >= 1, got {self.n_init}")
-        if self.nn_budget is not None and self.nn_budget < 1:
-            raise ValueError(f"nn_budget must be >= 1 or None, got {self.nn_budget}")
-        if not 0.0 <= self.lambda_motion <= 1.0:
-            raise ValueError(f"lambda_motion must be in [0, 1], got {self.lambda_motion}")
+        check_at_least("max_age", self.max_age, 1)
+        check_at_least("n_init", self.n_init, 1)
+        check_at_least("nn_budget", self.nn_budget, 1, none_ok=True)
+        check_unit("lambda_motion", self.lambda_motion)

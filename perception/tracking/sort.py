@@ -30,7 +30,7 @@ from scipy.optimize import linear_sum_assignment
 
 from perception.mot_io import xyxy_to_xywh
 from perception.tracking import box_kalman
-from perception.tracking.config import pin_blas
+from perception.tracking.config import check_at_least, check_unit, pin_blas
 from perception.tracking.ego_motion import check_transform, warp_xyxy_states
 from perception.tracking.ground_projection import CameraModel, ground_positions
 from perception.tracking.track import TrackOutput
@@ -59,12 +59,9 @@ class SortConfig:
     blas_threads: int | None = 1
 
     def __post_init__(self) -> None:
-        if self.max_age < 0:
-            raise ValueError(f"max_age must be >= 0, got {self.max_age}")
-        if self.n_init < 1:
-            raise ValueError(f"n_init must be >= 1, got {self.n_init}")
-        if not 0.0 <= self.max_iou_distance <= 1.0:
-            raise ValueError(f"max_iou_distance must be in [0, 1], got {self.max_iou_distance}")
+        check_at_least("max_age", self.max_age, 0)
+        check_at_least("n_init", self.n_init, 1)
+        check_unit("max_iou_distance", self.max_iou_distance)
 
 
 class _Track:

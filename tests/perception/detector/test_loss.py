@@ -62,8 +62,9 @@ def test_loss_parts_add_up() -> None:
     assert torch.isfinite(empty)
 
 
-def _overfit_losses(dataset, bf16: bool, steps: int = 40) -> list[float]:
-    """Loss per Adam step on the same 8 images, the forward under bf16 autocast if asked."""
+def overfit_parts(dataset, bf16: bool = False, steps: int = 40, loss_fn=yolo_loss) -> list[dict]:
+    """Loss parts per Adam step on the same 8 images (``loss_fn``: yolo_loss or
+    sim_loss), the forward under bf16 autocast if asked."""
     torch.manual_seed(0)
     spec = read_dataset(dataset)
     ds = DetectionDataset(list(spec.samples), spec.names, 128)
@@ -74,13 +75,17 @@ def _overfit_losses(dataset, bf16: bool, steps: int = 40) -> list[float]:
     for _ in range(steps):
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             maps = model(images)
-        loss, _ = yolo_loss([m.float() for m in maps], targets, model.anchors_for(128),
-                            model.strides, 2)
+        loss, parts = loss_fn([m.float() for m in maps], targets, model.anchors_for(128),
+                              model.strides, 2)
         opt.zero_grad()
         loss.backward()
         opt.step()
-        losses.append(float(loss.detach()))
+        losses.append(parts)
     return losses
+
+
+def _overfit_losses(dataset, bf16: bool, steps: int = 40) -> list[float]:
+    return [p["loss"] for p in overfit_parts(dataset, bf16, steps)]
 
 
 def test_loss_falls_when_overfitting_8_images(tiny_dataset) -> None:

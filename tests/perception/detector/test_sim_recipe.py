@@ -7,19 +7,18 @@ import math
 
 import pytest
 import torch
+from test_loss import overfit_parts
 
 from perception.cli import main
 from perception.detector import build_model
 from perception.detector.assign import assign
 from perception.detector.box_iou import paired_iou
-from perception.detector.datasets import read_dataset
 from perception.detector.decode import cell_offsets, decode
 from perception.detector.ema import ModelEMA
 from perception.detector.loss_sim import SimLossConfig, sim_loss
 from perception.detector.recipe import make_recipe
 from perception.detector.schedule import cosine_lr
 from perception.detector.train import train
-from perception.detector.train_data import DetectionDataset, collate
 from perception.detector.weights import load_weights
 from perception.errors import InputError
 
@@ -114,20 +113,8 @@ def test_sim_loss_box_term_vanishes_on_own_boxes_and_parts_add_up() -> None:
 
 
 def test_sim_loss_falls_when_overfitting_8_images(tiny_dataset) -> None:
-    torch.manual_seed(0)
-    spec = read_dataset(tiny_dataset)
-    ds = DetectionDataset(list(spec.samples), spec.names, 128)
-    images, targets = collate([ds[i] for i in range(8)])
-    model = build_model("yolov3-paddy-lite", input_size=128).train()
-    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
-    ious, losses = [], []
-    for _ in range(60):
-        loss, parts = sim_loss(model(images), targets, model.anchors_for(128), model.strides, 2)
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-        losses.append(parts["loss"])
-        ious.append(parts["mean_iou"])
+    parts = overfit_parts(tiny_dataset, steps=60, loss_fn=sim_loss)
+    losses, ious = [p["loss"] for p in parts], [p["mean_iou"] for p in parts]
     assert min(losses[-5:]) < 0.5 * losses[0]
     assert min(ious[-5:]) > ious[0] + 0.2 and max(ious[-5:]) > 0.6, ious
 

@@ -11,7 +11,6 @@ from perception.tracking.bench import make_frames
 from perception.tracking.bytetrack import ByteTrackConfig
 from perception.tracking.ego_motion import read_transforms, warp_xyah_states, warp_xyxy_states
 from perception.tracking.peers import peer_status, run_ours, run_peer
-from perception.errors import InputError
 from perception.tracking.registry import BUILTIN_TRACKERS, build_tracker, build_variant
 from perception.tracking.sort import SortConfig
 
