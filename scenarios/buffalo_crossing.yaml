@@ -16,7 +16,8 @@ actors:
 # regression gates for the shipped weights (measured values minus a margin; the
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.75}
-  detection.AP50: {min: 0.95}
-  tracking.IDF1: {min: 0.86}
+  detection.mIoU: {min: 0.90}
+  detection.AP50: {min: 0.97}
+  tracking.IDF1: {min: 0.96}
   tracking.IDSW: {max: 0}
+  tracking.HOTA: {min: 0.89}

@@ -18,7 +18,7 @@ actors:
 # issue-6 goals IDSW 0 and IDF1 >= 0.95 are met and gated; HOTA >= 0.80 is not yet
 # (0.664 measured: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.65}
+  detection.mIoU: {min: 0.79}
   tracking.IDF1: {min: 0.95}
   tracking.IDSW: {max: 0}
-  tracking.HOTA: {min: 0.62}
+  tracking.HOTA: {min: 0.73}

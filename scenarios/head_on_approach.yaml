@@ -15,6 +15,7 @@ actors:
 # regression gates for the shipped weights (measured values minus a margin; the
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.70}
-  tracking.IDF1: {min: 0.85}
-  tracking.IDSW: {max: 2}
+  detection.mIoU: {min: 0.81}
+  tracking.IDF1: {min: 0.91}
+  tracking.IDSW: {max: 1}
+  tracking.HOTA: {min: 0.76}

@@ -23,6 +23,7 @@ actors:
 # regression gates for the shipped weights (measured values minus a margin; the
 # issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
 expect:
-  detection.mIoU: {min: 0.60}
-  tracking.IDF1: {min: 0.80}
-  tracking.IDSW: {max: 3}
+  detection.mIoU: {min: 0.77}
+  tracking.IDF1: {min: 0.93}
+  tracking.IDSW: {max: 1}
+  tracking.HOTA: {min: 0.70}
