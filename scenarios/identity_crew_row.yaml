@@ -44,6 +44,6 @@ actors:
 # 2026-12-15 (IDSW 4, IDF1 0.817, mIoU 0.702) minus a margin; the issue's goal
 # (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
 expect:
-  detection.mIoU: {min: 0.65}
-  tracking.IDF1: {min: 0.76}
-  tracking.IDSW: {max: 6}
+  detection.mIoU: {min: 0.81}
+  tracking.IDF1: {min: 0.85}
+  tracking.IDSW: {max: 2}

@@ -30,6 +30,6 @@ actors:
 # 2026-12-15 (IDSW 4, IDF1 0.540, mIoU 0.660) minus a margin; the issue's goal
 # (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
 expect:
-  detection.mIoU: {min: 0.61}
-  tracking.IDF1: {min: 0.49}
-  tracking.IDSW: {max: 6}
+  detection.mIoU: {min: 0.78}
+  tracking.IDF1: {min: 0.86}
+  tracking.IDSW: {max: 2}

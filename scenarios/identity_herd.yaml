@@ -24,6 +24,6 @@ actors:
 # 2026-12-15 (IDSW 7, IDF1 0.643, mIoU 0.759) minus a margin; the issue's goal
 # (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
 expect:
-  detection.mIoU: {min: 0.70}
-  tracking.IDF1: {min: 0.59}
-  tracking.IDSW: {max: 9}
+  detection.mIoU: {min: 0.90}
+  tracking.IDF1: {min: 0.86}
+  tracking.IDSW: {max: 2}

@@ -23,6 +23,6 @@ actors:
 # 2026-12-15 (IDSW 3, IDF1 0.655, mIoU 0.658) minus a margin; the issue's goal
 # (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
 expect:
-  detection.mIoU: {min: 0.60}
-  tracking.IDF1: {min: 0.60}
-  tracking.IDSW: {max: 5}
+  detection.mIoU: {min: 0.76}
+  tracking.IDF1: {min: 0.88}
+  tracking.IDSW: {max: 3}
