@@ -59,6 +59,18 @@ def _side(rng: np.random.Generator) -> float:
     return 1.0 if rng.random() < 0.5 else -1.0
 
 
+def _crosser(rng: np.random.Generator, kind: str, ahead: tuple[float, float],
+             side: tuple[float, float], max_pause: float, speed: tuple[float, float]) -> dict:
+    """An actor that starts ``side`` m to one side, ``ahead`` m in front, waits up to
+    ``max_pause`` s, then crosses the lane to the other side (the draws in this order)."""
+    u = rng.uniform
+    x, s = u(*ahead), _side(rng)
+    return {"kind": kind, "start": [x, s * u(*side)], "heading": -90.0 * s,
+            "script": [{"pause": u(0.0, max_pause)},
+                       {"walk_to": [x + rng.normal(0.0, 1.0), -s * u(*side)],
+                        "speed": u(*speed)}]}
+
+
 def _actor(kind: str, rng: np.random.Generator) -> dict:
     u = rng.uniform
     if kind == "head_on":
@@ -68,11 +80,7 @@ def _actor(kind: str, rng: np.random.Generator) -> dict:
                            {"walk_to": [u(-6.0, -3.0), y + rng.normal(0.0, 0.2)],
                             "speed": u(0.5, 1.0)}]}
     if kind == "crossing":
-        x, s = u(5.0, 16.0), _side(rng)
-        return {"kind": "farmer", "start": [x, s * u(4.0, 7.0)], "heading": -90.0 * s,
-                "script": [{"pause": u(0.0, 8.0)},
-                           {"walk_to": [x + rng.normal(0.0, 1.0), -s * u(4.0, 7.0)],
-                            "speed": u(0.6, 1.1)}]}
+        return _crosser(rng, "farmer", (5.0, 16.0), (4.0, 7.0), 8.0, (0.6, 1.1))
     if kind == "worker":
         x, s = u(6.0, 16.0), _side(rng)
         posture = "squat" if rng.random() < 0.5 else "bend"
@@ -82,11 +90,7 @@ def _actor(kind: str, rng: np.random.Generator) -> dict:
                            {"walk_to": [x + rng.normal(0.0, 0.5), s * u(3.0, 5.0)],
                             "speed": u(0.5, 0.9)}]}
     if kind == "buffalo_crossing":
-        x, s = u(8.0, 18.0), _side(rng)
-        return {"kind": "buffalo", "start": [x, s * u(5.0, 8.0)], "heading": -90.0 * s,
-                "script": [{"pause": u(0.0, 6.0)},
-                           {"walk_to": [x + rng.normal(0.0, 1.0), -s * u(5.0, 8.0)],
-                            "speed": u(0.4, 0.8)}]}
+        return _crosser(rng, "buffalo", (8.0, 18.0), (5.0, 8.0), 6.0, (0.4, 0.8))
     # grazing
     return {"kind": "buffalo", "start": [u(6.0, 18.0), _side(rng) * u(2.8, 5.0)],
             "heading": u(0.0, 360.0), "posture": "graze",

@@ -44,15 +44,9 @@ class SimLossConfig:
     balance: tuple[float, ...] = (0.4, 1.0, 4.0)  # per scale, coarsest first (as YOLOv5's)
 
 
-def sim_loss(
-    maps: list[torch.Tensor],
-    targets: torch.Tensor,
-    anchors: torch.Tensor,
-    strides: tuple[int, ...],
-    num_classes: int,
-    xy_scale: float = 2.0,
-    cfg: SimLossConfig = SimLossConfig(),
-) -> tuple[torch.Tensor, dict[str, float]]:
+def sim_loss(maps: list[torch.Tensor], targets: torch.Tensor, anchors: torch.Tensor,
+             strides: tuple[int, ...], num_classes: int, xy_scale: float = 2.0,
+             cfg: SimLossConfig = SimLossConfig()) -> tuple[torch.Tensor, dict[str, float]]:
     """Loss of one batch, in loss.py's layout.
 
     Args:
