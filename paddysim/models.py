@@ -20,6 +20,8 @@ import sys
 import time
 from pathlib import Path
 
+from paddysim.sim_card import write_sim_card
+
 BIN = Path(sys.executable).parent
 TRAIN_IMAGES, HELDOUT_IMAGES = 2400, 400
 TRAIN_SEED, HELDOUT_SEED = 1, 1001
@@ -107,9 +109,7 @@ def steps(data: Path) -> dict[str, list[str]]:
         "data": [pd, "dataset", "--images", str(TRAIN_IMAGES), "--out", str(data / "train"),
                  "--seed", str(TRAIN_SEED), "--workers", "2", "--crops",
                  "--frames-per-episode", "12", "--quiet"],
-        "heldout": [pd, "dataset", "--images", str(HELDOUT_IMAGES), "--out",
-                    str(data / "heldout"), "--seed", str(HELDOUT_SEED), "--workers", "2",
-                    "--frames-per-episode", "10", "--quiet"],
+        "heldout": dataset(HELDOUT_IMAGES, "heldout", HELDOUT_SEED, 10),
         "anchors": [pc, "anchors", str(data / "train"), "--k", "6"],
         "paddy-lite": [pc, "train", "--data", str(data / "train"), "--config",
                        "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite"),
@@ -125,18 +125,14 @@ def steps(data: Path) -> dict[str, list[str]]:
                             "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite"),
                             "--epochs", str(MORE_EPOCHS), "--batch-size", str(BATCH),
                             "--img-size", str(IMG), "--quiet"],
-        "data-b": [pd, "dataset", "--images", str(FINETUNE_IMAGES), "--out",
-                   str(data / "train-b"), "--seed", str(FINETUNE_SEED), "--workers", "2",
-                   "--frames-per-episode", "12", "--quiet"],
+        "data-b": dataset(FINETUNE_IMAGES, "train-b", FINETUNE_SEED, 12),
         "paddy-lite-b": [pc, "train", "--data", str(data / "train-b"), "--config",
                          "yolov3-paddy-lite", "--out", str(data / "yolov3-paddy-lite-b"),
                          "--epochs", str(FINETUNE_EPOCHS), "--batch-size", str(BATCH),
                          "--img-size", str(IMG), "--init",
                          str(data / "yolov3-paddy-lite" / "best.pt"), "--quiet"],
         "paddy-lite-c": late_stage("train-b", "yolov3-paddy-lite-c", "yolov3-paddy-lite-b"),
-        "data-c": [pd, "dataset", "--images", str(THIRD_IMAGES), "--out",
-                   str(data / "train-c"), "--seed", str(THIRD_SEED), "--workers", "2",
-                   "--frames-per-episode", "12", "--quiet"],
+        "data-c": dataset(THIRD_IMAGES, "train-c", THIRD_SEED, 12),
         "paddy-lite-d": late_stage("train-c", "yolov3-paddy-lite-d", "yolov3-paddy-lite-c"),
         "encoder": [pc, "train-encoder", "--crops", str(data / "train" / "crops"), "--out",
                     str(data / "encoder"), "--epochs", "15", "--threads", "1", "--quiet"],
@@ -147,9 +143,7 @@ def steps(data: Path) -> dict[str, list[str]]:
                          str(data / "yolov3-paddy-lite-d" / "best.pt"),
                          "--data", str(data / "heldout"), "--json",
                          str(data / "heldout-eval.json")],
-        "heldout-2": [pd, "dataset", "--images", str(HELDOUT_IMAGES), "--out",
-                      str(data / "heldout-2"), "--seed", str(HELDOUT2_SEED), "--workers", "2",
-                      "--frames-per-episode", "10", "--quiet"],
+        "heldout-2": dataset(HELDOUT_IMAGES, "heldout-2", HELDOUT2_SEED, 10),
         "heldout-2-eval": [pc, "evaluate", "--weights",
                            str(data / "yolov3-paddy-lite-b" / "best.pt"), "--weights",
                            str(data / "yolov3-paddy-lite-d" / "best.pt"), "--data",
@@ -291,83 +285,6 @@ def table3_lines(table: dict, log: dict) -> list[str]:
     return lines
 
 
-def _eval_row(label: str, r: dict) -> str:
-    pc, ph = r["per_class"], r["per_height"]
-    return (f"| {label} | {r['mIoU']:.3f} | {r['mIoU_matched']:.3f} | {r['AP50']:.3f} | "
-            f"{pc['person']['AP50']:.3f} | {pc['water_buffalo']['AP50']:.3f} | "
-            + " | ".join(f"{ph[b]['AP50']:.3f} / {ph[b]['mIoU_matched']:.3f}"
-                         for b in ("<24", "24-64", ">=64")) + " |")
-
-
-_EVAL_HEAD = ["| | strict mIoU | matched mIoU | AP50 | AP50 person | AP50 buffalo | "
-              "<24 px AP50 / matched | 24-64 px | >=64 px |",
-              "|---|---|---|---|---|---|---|---|---|"]
-_AB_LABELS = {"shipped": "start: the -d file, untrained", "paper": "paper recipe",
-              "sim": "**sim recipe**", "sim-single": "sim, one anchor at one cell "
-              "(`--assign single`)", "sim-noaug": "sim, flips only (`--no-mosaic --no-affine "
-              "--no-hsv`)", "sim-noema": "sim, live weights instead of the average (its "
-              "`last.pt`)"}
-
-
-def _card_sim(data: Path, out: Path, log: dict) -> None:
-    """The card of a ``--recipe sim`` fine-tuning: its recipe, the A/B table and held-out
-    figures by class and box height, then the earlier stages' card."""
-    train_dir = data / "yolov3-paddy-lite-sim"
-    summary = json.loads((train_dir / "summary.json").read_text())
-    text = (out / "yolov3-paddy-lite.md").read_text()
-    marker = "## Earlier stages (the weights this one was fine-tuned from)\n\n"
-    # the card of the -d stage, whether or not this card was written before
-    earlier = text.split(marker, 1)[1] if marker in text else text.split("\n", 2)[2]
-    shutil.copyfile(train_dir / "best.pt", out / "yolov3-paddy-lite.pt")
-    shutil.copyfile(train_dir / "loss.png", out / "yolov3-paddy-lite-loss.png")
-    with open(train_dir / "history.csv") as fh:
-        rows = list(csv.DictReader(fh))
-    minutes = sum(float(r["seconds"]) for r in rows) / 60
-    best = summary["best_val_metrics"]
-    lines = [
-        "# Model card: `yolov3-paddy-lite.pt`", "",
-        "- **Network**: `yolov3-paddy-lite` (improved, 2 scales (13, 26)), input "
-        f"{summary['img_size']} px, box centres decode with `xy_scale` 2 (see "
-        "`perception/detector/decode.py`).",
-        f"- **Recipe**: `sim` (`perception/detector/recipe.py`): `{log['paddy-lite-sim']['command']}`.",
-        f"- **Data**: `{log['data-sim']['command']}` — {SIM_IMAGES} images of "
-        f"{SIM_IMAGES // 3} fresh randomised scenes, 3 frames each; validation on 300 "
-        "images of whole scenes (`--split-block 3`).",
-        "- **Started from** the previous shipped file (the `-d` stage below).",
-        f"- **Epochs**: {summary['epochs_run']} (cosine schedule over {summary['max_epochs']}), "
-        f"best epoch {summary['best_epoch']} by validation AP50 / strict mIoU "
-        f"({best.get('AP50', 0):.3f} / {best.get('mIoU', 0):.3f}, matched "
-        f"{best.get('mIoU_matched', 0):.3f}); {minutes:.0f} min on 2 CPU cores in "
-        f"{summary['precision']} (shared with other work).",
-        "- **Loss curve**: `yolov3-paddy-lite-loss.png`", "",
-    ]
-    heldout = data / "heldout-3-eval.json"
-    if heldout.exists() and "heldout-3-eval" in log:
-        res = json.loads(heldout.read_text())["results"]
-        lines += [f"## Held-out figures ({res[0]['images']} images of unseen scenes, "
-                  f"`{log['heldout-3']['command']}`)", "",
-                  f"`{log['heldout-3-eval']['command']}`", "", *_EVAL_HEAD,
-                  _eval_row("previous file (`-d`)", res[0]), _eval_row("**this file**", res[-1]),
-                  ""]
-    ab_rows = [(k, data / "ab" / f"{k}-eval.json") for k in _AB_LABELS]
-    ab_rows = [(k, p) for k, p in ab_rows if p.exists()]
-    if ab_rows:
-        lines += ["## A/B rows: one change each, the same budget from the same start", "",
-                  "Each row trains one epoch (300 steps of 8 images: 2,400 images of "
-                  f"`{log.get('ab-data', {}).get('command', 'ab-data')}`, validation 200) "
-                  "from the `-d` file and is scored on the held-out set above "
-                  f"(`make models --step ab-…`; e.g. `{log.get('ab-sim', {}).get('command', '')}`).",
-                  "", *_EVAL_HEAD]
-        for k, p in ab_rows:
-            lines.append(_eval_row(_AB_LABELS[k], json.loads(p.read_text())["results"][0]))
-        lines.append("")
-    notes = data / "sim-card-notes.md"  # the findings measured beside the chain
-    if notes.exists():
-        lines += [notes.read_text().strip(), ""]
-    lines += ["## Earlier stages (the weights this one was fine-tuned from)", "", earlier]
-    (out / "yolov3-paddy-lite.md").write_text("\n".join(lines))
-
-
 def _card_encoder(data: Path, out: Path, log: dict) -> None:
     metrics = json.loads((data / "encoder" / "metrics.json").read_text())
     shutil.copyfile(data / "encoder" / "encoder.pt", out / "encoder.pt")
@@ -410,7 +327,7 @@ def main(argv: list[str] | None = None) -> int:
         if (data / name / "summary.json").exists():
             _card_detector(name, data, out, log)
     if (data / "yolov3-paddy-lite-sim" / "summary.json").exists() and "paddy-lite-sim" in log:
-        _card_sim(data, out, log)
+        write_sim_card(data, out, log, SIM_IMAGES)
     if (data / "encoder" / "metrics.json").exists():
         _card_encoder(data, out, log)
     return 0
