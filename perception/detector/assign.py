@@ -87,23 +87,20 @@ def assign(
             fits |= (best[:, None] == torch.arange(3, device=best.device) + 3 * s)
             t_idx, a_idx = torch.nonzero(fits, as_tuple=True)
         gxy = xy_px[t_idx] / stride
-        cells = [gxy.floor()]
+        centre = gxy.floor()
+        cells = [centre]
         if mode != "single" and neighbours:
-            frac = gxy - gxy.floor()
+            frac = gxy - centre
             for axis in (0, 1):
                 shift = torch.zeros_like(gxy)
                 shift[:, axis] = torch.where(frac[:, axis] < 0.5, -1.0, 1.0)
-                cells.append(gxy.floor() + shift)
-            keep = [torch.ones(len(gxy), dtype=torch.bool, device=gxy.device)]
-            for c in cells[1:]:
-                keep.append((c[:, 0] >= 0) & (c[:, 0] < w) & (c[:, 1] >= 0) & (c[:, 1] < h))
-        else:
-            keep = [torch.ones(len(gxy), dtype=torch.bool, device=gxy.device)]
-        rows_t, rows_a, rows_c, rows_xy = [], [], [], []
-        for c, k in zip(cells, keep, strict=True):
-            rows_t.append(t_idx[k]), rows_a.append(a_idx[k]), rows_c.append(c[k]), rows_xy.append(gxy[k])
-        t_all, a_all = torch.cat(rows_t), torch.cat(rows_a)
-        c_all, xy_all = torch.cat(rows_c), torch.cat(rows_xy)
+                cells.append(centre + shift)
+        cell = torch.cat(cells)  # (K·P, 2): the centre cells, then each neighbour set
+        row = torch.arange(len(gxy), device=gxy.device).repeat(len(cells))
+        inside = (cell >= 0).all(1) & (cell[:, 0] < w) & (cell[:, 1] < h)
+        inside[:len(gxy)] = True  # the centre cell always (clamped at the border below)
+        row, c_all = row[inside], cell[inside]
+        t_all, a_all, xy_all = t_idx[row], a_idx[row], gxy[row]
         gi = c_all[:, 0].long().clamp(0, w - 1)
         gj = c_all[:, 1].long().clamp(0, h - 1)
         out.append(Positives(

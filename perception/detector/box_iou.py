@@ -21,17 +21,23 @@ def paired_iou(pred: torch.Tensor, target: torch.Tensor, kind: str = "ciou") -> 
 
     ``kind``: ``iou``, ``giou`` or ``ciou``.
     """
+    return paired_iou_terms(pred, target, kind)[1]
+
+
+def paired_iou_terms(pred: torch.Tensor, target: torch.Tensor, kind: str = "ciou"
+                     ) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(plain IoU, the kind's IoU)`` of paired boxes, both ``(P,)`` (one computation)."""
     p1, p2 = pred[:, :2] - pred[:, 2:] / 2, pred[:, :2] + pred[:, 2:] / 2
     t1, t2 = target[:, :2] - target[:, 2:] / 2, target[:, :2] + target[:, 2:] / 2
     inter = (torch.min(p2, t2) - torch.max(p1, t1)).clamp(min=0).prod(-1)
     union = pred[:, 2:].prod(-1) + target[:, 2:].prod(-1) - inter + _EPS
     iou = inter / union
     if kind == "iou":
-        return iou
+        return iou, iou
     enclose = torch.max(p2, t2) - torch.min(p1, t1)
     if kind == "giou":
         area = enclose.prod(-1) + _EPS
-        return iou - (area - union) / area
+        return iou, iou - (area - union) / area
     if kind != "ciou":
         raise ValueError(f"unknown IoU kind {kind!r}")
     diag2 = enclose.pow(2).sum(-1) + _EPS
@@ -40,4 +46,4 @@ def paired_iou(pred: torch.Tensor, target: torch.Tensor, kind: str = "ciou") -> 
                              - torch.atan(pred[:, 2] / (pred[:, 3] + _EPS))).pow(2)
     with torch.no_grad():
         alpha = v / (v - iou + (1 + _EPS))
-    return iou - rho2 / diag2 - alpha * v
+    return iou, iou - rho2 / diag2 - alpha * v

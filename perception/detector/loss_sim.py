@@ -25,7 +25,7 @@ import torch
 from torch.nn import functional as F
 
 from perception.detector.assign import assign
-from perception.detector.box_iou import paired_iou
+from perception.detector.box_iou import paired_iou_terms
 from perception.detector.decode import MAX_LOG_WH, cell_offsets, split_maps
 
 
@@ -78,13 +78,13 @@ def sim_loss(maps: list[torch.Tensor], targets: torch.Tensor, anchors: torch.Ten
             resp = p[pos.batch, pos.anchor, pos.gj, pos.gi]
             pxy = cell_offsets(resp[:, :2], xy_scale)
             pwh = torch.exp(resp[:, 2:4].clamp(max=MAX_LOG_WH)) * pos.anchor_wh
-            iou = paired_iou(torch.cat([pxy, pwh], 1), torch.cat([pos.offset, pos.wh], 1), cfg.box)
+            plain, iou = paired_iou_terms(torch.cat([pxy, pwh], 1),
+                                          torch.cat([pos.offset, pos.wh], 1), cfg.box)
             lbox = (1.0 - iou).mean()
             with torch.no_grad():
                 score = iou.clamp(min=0).to(p.dtype) if cfg.obj_target == "iou" else 1.0
                 tobj[pos.batch, pos.anchor, pos.gj, pos.gi] = score
-                iou_sum += float(paired_iou(torch.cat([pxy, pwh], 1),
-                                            torch.cat([pos.offset, pos.wh], 1), "iou").sum())
+                iou_sum += float(plain.sum())
                 iou_n += len(iou)
             cls_t = F.one_hot(targets[pos.target, 1].long(), num_classes).to(p.dtype)
             lcls = F.binary_cross_entropy_with_logits(resp[:, 5:], cls_t)

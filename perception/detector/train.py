@@ -85,14 +85,14 @@ def _batch_loss(model: YOLOv3, maps, targets, size: int, recipe: Recipe):
 
 
 def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
-               bf16: bool = False, recipe: Recipe | None = None, on_step=None
-               ) -> dict[str, float]:
+               bf16: bool = False, recipe: Recipe | None = None, before_step=None,
+               after_step=None) -> dict[str, float]:
     """One pass; trains when ``optimizer`` is given. Returns batch-averaged loss parts.
 
     ``bf16``: the network's forward (and so its backward) under bfloat16 autocast; the maps
     are cast back to float32 for the loss, and the weights and Adam's state stay float32.
-    ``on_step(model)`` runs before each optimiser step (the learning rate) and
-    ``on_step(None)`` after it (the weight average), when given.
+    ``before_step()`` runs before each optimiser step (the learning rate) and
+    ``after_step()`` after it (the weight average), when given.
     """
     recipe = recipe or make_recipe("paper")
     training = optimizer is not None
@@ -110,14 +110,14 @@ def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
             maps = [m.float() for m in maps]
             loss, parts = _batch_loss(model, maps, targets, images.shape[-1], recipe)
             if training:
-                if on_step is not None:
-                    on_step(optimizer)
+                if before_step is not None:
+                    before_step()
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
                 optimizer.step()
-                if on_step is not None:
-                    on_step(None)
+                if after_step is not None:
+                    after_step()
             for k, v in parts.items():
                 totals[k] = totals.get(k, 0.0) + v
             n += 1
@@ -250,14 +250,14 @@ def train(
         steps_per_epoch = min(steps_per_epoch, max_batches)
     total_steps = steps_per_epoch * epochs
 
-    def on_step(optimizer_or_none) -> None:
-        if optimizer_or_none is not None:  # before the step: the learning rate
-            if rec_.schedule == "cosine":
-                warmup = min(rec_.warmup_steps, total_steps // 10)  # short runs: 10 %
-                rate = cosine_lr(rec["step"], total_steps, lr, warmup)
-                for group in optimizer_or_none.param_groups:
-                    group["lr"] = rate
-            return
+    warmup = min(rec_.warmup_steps, total_steps // 10)  # short runs: 10 %
+
+    def set_rate() -> None:
+        rate = cosine_lr(rec["step"], total_steps, lr, warmup)
+        for group in optimizer.param_groups:
+            group["lr"] = rate
+
+    def stepped() -> None:
         rec["step"] += 1
         if ema is not None:
             ema.update(model)
@@ -273,7 +273,8 @@ def train(
         vloader = DataLoader(val_ds, batch_size, collate_fn=collate, num_workers=workers)
         t0 = time.perf_counter()
         tr = _run_epoch(model, loader, optimizer, max_batches, f"epoch {epoch}/{epochs} train",
-                        quiet, bf16, rec_, on_step)
+                        quiet, bf16, rec_, set_rate if rec_.schedule == "cosine" else None,
+                        stepped)
         judged = ema.module if ema is not None else model
         va = _run_epoch(judged, vloader, None, max_batches, f"epoch {epoch}/{epochs} val", quiet,
                         bf16, rec_)
