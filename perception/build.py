@@ -22,6 +22,7 @@ import copy
 from pathlib import Path
 
 from perception import assets
+from perception.detector.nms import BOX_MERGE
 from perception.errors import InputError
 from perception.plugins import build_plugin, is_plugin, plugin_name
 from perception.stack import Describe, Detect, PerceptionStack
@@ -42,7 +43,7 @@ def default_config() -> dict:
     """Every perception setting with its default."""
     return {
         "detector": {"kind": "yolo", "weights": None, "conf_threshold": 0.3, "nms_iou": 0.45,
-                     "threads": 2, "precision": "fp32", "options": {}},
+                     "box_merge": BOX_MERGE, "threads": 2, "precision": "fp32", "options": {}},
         "encoder": {"kind": "auto", "weights": None, "threads": 1, "options": {}},
         "tracker": {"kind": "deepsort", "min_confidence": 0.3, "max_cosine_distance": 0.2,
                     "nn_budget": 100, "max_age": 30, "n_init": 3, "max_iou_distance": 0.7,
@@ -100,6 +101,13 @@ def detector_name(kind: str) -> str:
     return plugin_name(kind) if is_plugin(kind) else str(kind)
 
 
+def _box_merge(cfg: dict) -> float:
+    value = cfg.get("box_merge", BOX_MERGE)
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < 1:
+        raise InputError(f"detector.box_merge = {value!r}: must be an IoU in [0, 1) (0 = off).")
+    return float(value)
+
+
 def build_detector(cfg: dict) -> Detect:
     """``detect(image) -> (N, 6)`` for the ``detector.*`` settings (not the oracle)."""
     kind = cfg["kind"]
@@ -114,12 +122,14 @@ def build_detector(cfg: dict) -> Detect:
         precision = check_precision(str(cfg.get("precision", "fp32")), "detector.precision")
         return Detector.from_weights(weights, threads=cfg.get("threads"),
                                      conf_threshold=cfg["conf_threshold"],
-                                     nms_iou=cfg["nms_iou"], precision=precision).detect
+                                     nms_iou=cfg["nms_iou"], precision=precision,
+                                     box_merge=_box_merge(cfg)).detect
     if isinstance(kind, str) and kind.startswith(ONNX_PREFIX):
         from perception.detector.onnx_detector import OnnxDetector
 
         return OnnxDetector(kind[len(ONNX_PREFIX):], conf_threshold=cfg["conf_threshold"],
-                            nms_iou=cfg["nms_iou"], threads=cfg.get("threads") or 1).detect
+                            nms_iou=cfg["nms_iou"], threads=cfg.get("threads") or 1,
+                            box_merge=_box_merge(cfg)).detect
     if is_plugin(kind):
         from perception.plugin_adapters import DetectorAdapter
 

@@ -24,7 +24,7 @@ from perception import CLASS_NAMES
 from perception.detector.decode import decode
 from perception.detector.letterbox import letterbox, to_tensor_batch, unletterbox_boxes
 from perception.detector.model import YOLOv3
-from perception.detector.nms import batched_nms
+from perception.detector.nms import batched_nms, merge_clusters
 from perception.detector.weights import load_weights
 from perception.errors import InputError
 
@@ -60,6 +60,7 @@ class Detector:
         conf_threshold: minimum score kept (0–1).
         nms_iou: IoU above which a lower-scoring box of the same class is dropped.
         max_detections: cap on boxes returned per image.
+        box_merge: IoU above which a kept box averages its cluster (0 = plain NMS).
         precision: ``fp32`` or ``bf16`` (the network's arithmetic; see the module docstring).
     """
 
@@ -74,6 +75,7 @@ class Detector:
         max_detections: int = 300,
         fuse: bool = True,
         precision: str = "fp32",
+        box_merge: float = 0.0,
     ) -> None:
         self.precision = check_precision(precision)
         if threads is not None:
@@ -86,6 +88,9 @@ class Detector:
         self.conf_threshold = float(conf_threshold)
         self.nms_iou = float(nms_iou)
         self.max_detections = int(max_detections)
+        if not 0.0 <= float(box_merge) < 1.0:
+            raise ValueError(f"box_merge must be in [0, 1), got {box_merge}")
+        self.box_merge = float(box_merge)
         # BN folding and bf16 work on a copy, so that the caller's model stays trainable
         if fuse or self.precision != "fp32":
             model = copy.deepcopy(model)
@@ -135,24 +140,28 @@ class Detector:
 
     def _postprocess(self, pred: np.ndarray, info: object) -> np.ndarray:
         """One image's ``(N, 5 + C)`` decoded rows → thresholded, NMS'd ``(K, 6)``."""
-        return postprocess(pred, info, self.conf_threshold, self.nms_iou, self.max_detections)
+        return postprocess(pred, info, self.conf_threshold, self.nms_iou, self.max_detections,
+                           self.box_merge)
 
 
 def postprocess(pred: np.ndarray, info: object, conf_threshold: float, nms_iou: float,
-                max_detections: int) -> np.ndarray:
+                max_detections: int, box_merge: float = 0.0) -> np.ndarray:
     """One image's decoded rows ``(N, 5 + C)`` (x1, y1, x2, y2, objectness, class
     probabilities; input pixels) → ``(K, 6)`` float32 x1, y1, x2, y2, score, class in the
     original image's pixels: score = objectness × class probability, kept at or above
-    ``conf_threshold``, class-aware NMS at ``nms_iou``, at most ``max_detections``.
-    ``info`` is the image's :class:`~perception.detector.letterbox.LetterboxInfo`."""
+    ``conf_threshold``, class-aware NMS at ``nms_iou``, at most ``max_detections``. With
+    ``box_merge`` > 0 each kept box becomes the score²-weighted mean of the boxes of its
+    class overlapping it by more than that IoU (:func:`~perception.detector.nms.merge_clusters`);
+    scores are unchanged. ``info`` is the image's :class:`~perception.detector.letterbox.LetterboxInfo`."""
     cls_scores = pred[:, 5:] * pred[:, 4:5]
     classes = cls_scores.argmax(axis=1)
     scores = cls_scores[np.arange(len(pred)), classes]
     keep = scores >= conf_threshold
     boxes, scores, classes = pred[keep, :4], scores[keep], classes[keep]
     idx = batched_nms(boxes, scores, classes, nms_iou)[:max_detections]
+    kept = merge_clusters(boxes, scores, classes, idx, box_merge) if box_merge > 0 else boxes[idx]
     out = np.zeros((len(idx), 6), dtype=np.float32)
-    out[:, :4] = unletterbox_boxes(boxes[idx], info)  # type: ignore[arg-type]
+    out[:, :4] = unletterbox_boxes(kept, info)  # type: ignore[arg-type]
     out[:, 4] = scores[idx]
     out[:, 5] = classes[idx]
     return out

@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from perception.detector.datasets import load_sample, read_dataset
+from perception.detector.nms import BOX_MERGE
 from perception.errors import InputError
 from perception.fileio import write_json_atomic
 from perception.metrics.detection import match_detections, per_height, summarise
@@ -101,6 +102,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--max-images", type=int, default=None)
     p.add_argument("--conf-threshold", type=float, default=0.05,
                    help="low, so that AP sees the whole precision-recall curve")
+    p.add_argument("--box-merge", type=float, default=BOX_MERGE, metavar="IOU",
+                   help="kept boxes average their NMS cluster above this IoU; 0 = plain NMS "
+                        f"(default {BOX_MERGE}, as in the closed loop)")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                    help="the network's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
@@ -113,10 +117,12 @@ def main(args: argparse.Namespace) -> int:
     from perception.detector.detector import check_precision
 
     precision = check_precision(args.precision, "--precision")
+    if not 0.0 <= args.box_merge < 1.0:
+        raise InputError(f"--box-merge {args.box_merge}: must be an IoU in [0, 1) (0 = off).")
     results = []
     for path in args.weights:
         det = Detector.from_weights(path, threads=args.threads, conf_threshold=args.conf_threshold,
-                                    precision=precision)
+                                    precision=precision, box_merge=args.box_merge)
         results.append({"weights": path, **evaluate(det, args.data, args.max_images)})
     print(f"{'config':<20} {'mIoU':>6} {'matched':>8} {'AP50':>6} {'AP50 pers':>9} "
           f"{'AP50 buff':>9} {'FPS':>7}")

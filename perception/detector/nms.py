@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
+# The IoU above which the closed loop and `perception evaluate` merge an NMS cluster
+# (merge_clusters); 0 turns merging off.
+BOX_MERGE = 0.6
+
 
 def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """IoU between ``(N, 4)`` and ``(M, 4)`` boxes ``x1, y1, x2, y2`` → ``(N, M)``."""
@@ -51,3 +55,25 @@ def batched_nms(
         return np.zeros(0, dtype=np.int64)
     offset = classes.astype(np.float64)[:, None] * (float(np.abs(boxes).max()) * 2.0 + 1.0)
     return nms(boxes.astype(np.float64) + offset, scores, iou_threshold)
+
+
+def merge_clusters(boxes: np.ndarray, scores: np.ndarray, classes: np.ndarray,
+                   kept: np.ndarray, merge_iou: float) -> np.ndarray:
+    """Each kept box replaced by the score²-weighted mean of its cluster.
+
+    The cluster of kept box ``k`` is every box of its class (``k`` itself included, the
+    suppressed ones too) whose IoU with ``k`` exceeds ``merge_iou``. The regression of
+    neighbouring cells and anchors scatters around the object's true edges; averaging
+    the confident ones cancels part of that scatter (about +0.025 IoU on boxes ≥ 64 px
+    in the probe of the shipped weights' card). Squared scores keep the best box
+    dominant. Args: ``boxes (N, 4)`` x1, y1, x2, y2; ``scores (N,)``; ``classes (N,)``;
+    ``kept (K,)`` indices into them. Returns the merged ``(K, 4)`` boxes (float64).
+    """
+    if len(kept) == 0:
+        return np.zeros((0, 4), dtype=np.float64)
+    boxes = boxes.astype(np.float64)
+    iou = box_iou(boxes[kept], boxes)
+    member = (iou > merge_iou) & (classes[kept][:, None] == classes[None, :])
+    member[np.arange(len(kept)), kept] = True  # a degenerate box still keeps itself
+    weight = member * (scores.astype(np.float64) ** 2)[None, :]
+    return (weight @ boxes) / np.maximum(weight.sum(axis=1, keepdims=True), 1e-12)

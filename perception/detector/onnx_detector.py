@@ -38,11 +38,14 @@ class OnnxDetector:
         nms_iou: IoU above which a lower-scoring box of the same class is dropped.
         threads: onnxruntime intra-op threads.
         max_detections: cap on boxes per image.
+        box_merge: IoU above which a kept box averages its cluster (0 = plain NMS).
     """
 
     def __init__(self, path: str | os.PathLike, conf_threshold: float = 0.25,
-                 nms_iou: float = 0.45, threads: int = 1, max_detections: int = 300) -> None:
+                 nms_iou: float = 0.45, threads: int = 1, max_detections: int = 300,
+                 box_merge: float = 0.0) -> None:
         self.path = Path(path)
+        self.box_merge = float(box_merge)
         self.conf_threshold, self.nms_iou = float(conf_threshold), float(nms_iou)
         self.max_detections = int(max_detections)
         self._session = _open(self.path, int(threads))
@@ -75,7 +78,8 @@ class OnnxDetector:
         """Detect in one RGB uint8 ``(H, W, 3)`` image; ``(N, 6)`` float32."""
         boxed, info = letterbox(np.asarray(image), self.input_size)
         pred = self._run(to_tensor_batch([boxed]))[0].astype(np.float32, copy=False)
-        return postprocess(pred, info, self.conf_threshold, self.nms_iou, self.max_detections)
+        return postprocess(pred, info, self.conf_threshold, self.nms_iou, self.max_detections,
+                           self.box_merge)
 
 
 def _open(path: Path, threads: int):

@@ -55,3 +55,23 @@ def test_kmeans_is_seeded() -> None:
     a, _ = kmeans_anchors(wh, 6, seed=2)
     b, _ = kmeans_anchors(wh, 6, seed=2)
     assert np.array_equal(a, b)
+
+
+def test_merge_clusters_is_the_score_squared_mean_of_overlapping_same_class_boxes():
+    from perception.detector.nms import merge_clusters
+
+    boxes = np.array([[0, 0, 10, 10], [1, 1, 11, 11], [0, 0, 10, 12], [50, 50, 60, 60],
+                      [0, 0, 10, 10]], dtype=float)
+    scores = np.array([0.8, 0.4, 0.4, 0.9, 0.7])
+    classes = np.array([0, 0, 0, 0, 1])  # the last box is another class: never merged
+    merged = merge_clusters(boxes, scores, classes, np.array([3, 0, 4]), merge_iou=0.6)
+    # box 1 overlaps box 0 by 81/119 = 0.68 > 0.6, box 2 by 100/120 = 0.83: both join
+    w = np.array([0.64, 0.16, 0.16])
+    expected = (w[:, None] * boxes[:3]).sum(0) / w.sum()
+    np.testing.assert_allclose(merged[1], expected)
+    np.testing.assert_allclose(merged[1], [1 / 6, 1 / 6, 10 + 1 / 6, 10 + 1 / 2])
+    np.testing.assert_allclose(merged[0], boxes[3])  # alone: unchanged
+    np.testing.assert_allclose(merged[2], boxes[4])
+    # above the threshold nothing joins: plain NMS boxes
+    np.testing.assert_allclose(merge_clusters(boxes, scores, classes, np.array([0]), 0.9)[0],
+                               boxes[0])
