@@ -1,4 +1,4 @@
-description: A crew of three farmers of one height, all in hats, works along a row ahead, bending and moving together.
+description: A crew of three look-alike farmers (one height, one outfit, all in hats; only sleeves, rolled trousers and build differ) works along a row ahead, bending and moving together.
 seed: 41
 duration: 16.0
 tags: [identity]
@@ -7,6 +7,7 @@ actors:
   - kind: farmer
     height: 1.68
     hat: true
+    looks: {shirt: [0.85, 0.85, 0.82], trousers: [0.15, 0.25, 0.55], skin: [0.76, 0.57, 0.42], sleeves: long, rolled: true, build: 1.0}
     start: [13.0, -3.0]
     heading: 90
     script:
@@ -19,6 +20,7 @@ actors:
   - kind: farmer
     height: 1.68
     hat: true
+    looks: {shirt: [0.85, 0.85, 0.82], trousers: [0.15, 0.25, 0.55], skin: [0.76, 0.57, 0.42], sleeves: short, rolled: false, build: 1.08}
     start: [13.0, -4.5]
     heading: 90
     script:
@@ -31,6 +33,7 @@ actors:
   - kind: farmer
     height: 1.68
     hat: true
+    looks: {shirt: [0.85, 0.85, 0.82], trousers: [0.15, 0.25, 0.55], skin: [0.76, 0.57, 0.42], sleeves: long, rolled: false, build: 0.93}
     start: [13.0, -6.0]
     heading: 90
     script:

@@ -1,4 +1,4 @@
-description: Two farmers of one height, both in hats, cross each other's path, turn and cross back.
+description: Two look-alike farmers (one height, one outfit, both in hats; sleeves, rolled trousers and build differ) cross each other's path, turn and cross back.
 seed: 47
 duration: 20.0
 tags: [identity]
@@ -7,6 +7,7 @@ actors:
   - kind: farmer
     height: 1.7
     hat: true
+    looks: {shirt: [0.2, 0.45, 0.25], trousers: [0.35, 0.35, 0.38], skin: [0.63, 0.45, 0.32], sleeves: long, rolled: false}
     start: [12.0, 4.5]
     heading: -90
     script:
@@ -18,6 +19,7 @@ actors:
   - kind: farmer
     height: 1.7
     hat: true
+    looks: {shirt: [0.2, 0.45, 0.25], trousers: [0.35, 0.35, 0.38], skin: [0.63, 0.45, 0.32], sleeves: short, rolled: true, build: 1.06}
     start: [14.5, -4.5]
     heading: 90
     script:

@@ -1,4 +1,4 @@
-description: A herd of three water buffaloes crosses ahead of the machine close together, the two behind following the leader.
+description: A herd of three water buffaloes of one coat (socks and horns differ) crosses ahead of the machine close together, the two behind following the leader.
 seed: 43
 duration: 16.0
 tags: [identity]
@@ -7,17 +7,20 @@ actors:
   - kind: buffalo
     start: [15.0, -9.0]
     heading: 90
+    looks: {hide: [0.2, 0.2, 0.21], socks: true, horns: 1.0}
     script:
       - walk_to: [15.0, 8.0]
         speed: 0.8
   - kind: buffalo
     start: [17.0, -11.5]
     heading: 90
+    looks: {hide: [0.2, 0.2, 0.21], socks: false, horns: 1.2}
     script:
       - follow: {actor: 1, distance: 3.0, speed: 0.85}
   - kind: buffalo
     start: [13.5, -13.0]
     heading: 90
+    looks: {hide: [0.2, 0.2, 0.21], socks: true, horns: 0.85}
     script:
       - follow: {actor: 2, distance: 3.0, speed: 0.85}
 # regression gates with the shipped detector and the default tracker (deepsort), measured

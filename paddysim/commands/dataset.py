@@ -47,6 +47,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="label formats, comma-separated: yolo,voc,coco (default all)")
     p.add_argument("--crops", action="store_true",
                    help="also write identity-labelled crops under DIR/crops/")
+    p.add_argument("--lookalikes", action="store_true",
+                   help="3-5 actors per episode, those of a class in one outfit or coat "
+                        "(identity crops for training and testing re-identification)")
     p.add_argument("--size", default="640x480", help="image size WxH (default 640x480)")
     p.add_argument("--frames-per-episode", type=int, default=10,
                    help="frames rendered from each randomised scene (default 10)")
@@ -67,7 +70,8 @@ def main(args: argparse.Namespace) -> int:
     width, height = _size(args.size)
     settings = Settings(images=args.images, seed=args.seed, width=width, height=height,
                         formats=_formats(args.format), crops=args.crops,
-                        frames_per_episode=args.frames_per_episode)
+                        frames_per_episode=args.frames_per_episode,
+                        lookalikes=args.lookalikes)
     result = generate(args.out, settings, workers=args.workers, quiet=args.quiet)
     if not args.quiet:
         print(f"dataset: {args.out}")

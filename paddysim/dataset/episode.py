@@ -27,13 +27,14 @@ from paddysim.rng import stream
 from paddysim.world.bullet import p
 from paddysim.world.meshes import ObjCache
 from paddysim.world.world import World
+from perception.tracking.crops import box_slices
 
 
 @dataclass(frozen=True)
 class Job:
     """What one episode renders: dataset ``seed``, episode ``index``, the global index of
     its first image and how many images, the image size (px), stem width (digits), the
-    formats to write and whether to write crops."""
+    formats to write, whether to write crops, and whether its actors look alike."""
 
     seed: int
     index: int
@@ -44,6 +45,7 @@ class Job:
     stem_digits: int
     formats: tuple[str, ...]
     crops: bool
+    lookalikes: bool = False
 
 
 def record_path(out: Path, index: int) -> Path:
@@ -87,17 +89,30 @@ def _restyle(world: World, plan: EpisodePlan) -> None:
                                     physicsClientId=cid)
 
 
-def _crop(rgb: NDArray[np.uint8], lb: labels.Label) -> NDArray[np.uint8]:
-    return np.ascontiguousarray(rgb[lb.y1:lb.y2, lb.x1:lb.x2])
+# Crops are cut as the tracker cuts them for the appearance CNN (perception's box_slices
+# with the encoder's width/height): widened about the box centre to 1:2, clipped to the
+# image; a tight crop stretched to 1:2 would train on shapes the tracker never shows it.
+CROP_ASPECT = 0.5
+
+
+def _crop(rgb: NDArray[np.uint8], lb: labels.Label) -> tuple[NDArray[np.uint8], str]:
+    """The crop, and the object's box in it (``x1 y1 x2 y2`` px, for ``boxes.txt``)."""
+    win = box_slices(rgb.shape, np.array([[lb.x1, lb.y1, lb.x2, lb.y2]]), aspect=CROP_ASPECT)[0]
+    if win is None:
+        win = (slice(lb.y1, lb.y2), slice(lb.x1, lb.x2))
+    y0, x0 = win[0].start, win[1].start
+    box = f"{lb.x1 - x0} {lb.y1 - y0} {lb.x2 - x0} {lb.y2 - y0}"
+    return np.ascontiguousarray(rgb[win]), box
 
 
 def render_episode(job: Job, out: Path) -> dict:
     """Render ``job`` into ``out``; returns (and writes) the episode's record:
     ``{"episode", "scenario_seed", "images": [{"stem", "file", "width", "height",
     "labels": [Label fields]}], "crops": {identity: count}}``."""
-    plan = plan_episode(job.seed, job.index, job.frames, job.width, job.height)
+    plan = plan_episode(job.seed, job.index, job.frames, job.width, job.height, job.lookalikes)
     images: list[dict] = []
     crop_counts: dict[str, int] = {}
+    crop_boxes: dict[str, list[str]] = {}  # identity → lines of its boxes.txt
     with _episode_meshes(), World(plan.scenario) as world:
         _restyle(world, plan)
         for _ in range(plan.warmup_steps):
@@ -126,11 +141,15 @@ def render_episode(job: Job, out: Path) -> dict:
                 for lb in labels.select(gts, labels.CROP_MIN_VISIBILITY,
                                         labels.CROP_MIN_HEIGHT):
                     identity = f"ep{job.index:06d}-{lb.actor_id}"
+                    crop, box = _crop(rgb, lb)
                     write_bytes_atomic(out / "crops" / identity / f"{k:03d}.jpg",
-                                       imaging.encode_jpeg(_crop(rgb, lb), 90))
+                                       imaging.encode_jpeg(crop, 90))
                     crop_counts[identity] = crop_counts.get(identity, 0) + 1
+                    crop_boxes.setdefault(identity, []).append(f"{k:03d}.jpg {box}\n")
             images.append({"stem": stem, "file": f"images/{stem}.jpg", "width": job.width,
                            "height": job.height, "labels": [lb.to_json() for lb in chosen]})
+    for identity, lines in crop_boxes.items():
+        write_text_atomic(out / "crops" / identity / "boxes.txt", "".join(lines))
     record = {"episode": job.index, "scenario_seed": plan.scenario.seed,
               "first_image": job.first_image, "images": images, "crops": crop_counts}
     write_text_atomic(record_path(out, job.index), json.dumps(record, indent=1) + "\n")

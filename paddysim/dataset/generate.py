@@ -33,8 +33,8 @@ _SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
 
 @dataclass(frozen=True)
 class Settings:
-    """A dataset's settings: image count, seed, size (px), formats, crops on/off and
-    frames per episode. Two runs with equal settings write identical files."""
+    """A dataset's settings: image count, seed, size (px), formats, crops on/off,
+    frames per episode and look-alike episodes on/off. Two runs with equal settings write identical files."""
 
     images: int
     seed: int = 0
@@ -43,6 +43,7 @@ class Settings:
     formats: tuple[str, ...] = FORMATS
     crops: bool = False
     frames_per_episode: int = 10
+    lookalikes: bool = False  # episodes of look-alike actors (randomize._lookalike)
 
     @property
     def episodes(self) -> int:
@@ -52,10 +53,14 @@ class Settings:
         digits = max(6, len(str(self.images - 1)))
         f = self.frames_per_episode
         return [Job(self.seed, i, i * f, min(f, self.images - i * f), self.width, self.height,
-                    digits, self.formats, self.crops) for i in range(self.episodes)]
+                    digits, self.formats, self.crops, self.lookalikes)
+                for i in range(self.episodes)]
 
     def to_json(self) -> dict:
-        return {"version": GENERATOR_VERSION, **asdict(self), "formats": list(self.formats)}
+        data = {"version": GENERATOR_VERSION, **asdict(self), "formats": list(self.formats)}
+        if not self.lookalikes:  # the settings.json of a plain dataset reads as before
+            del data["lookalikes"]
+        return data
 
 
 @dataclass(frozen=True)

@@ -82,16 +82,17 @@ def _rgb(v: np.ndarray) -> list[float]:
     return [round(float(c), 4) for c in np.clip(v, 0.0, 1.0)]
 
 
-def _distance(rng: np.random.Generator) -> float:
+def _distance(rng: np.random.Generator, key: str = "distance_m") -> float:
     """3–40 m: half uniform, half log-uniform (more near, large boxes)."""
-    lo, hi = RANGES["distance_m"]  # type: ignore[misc]
+    lo, hi = (LOOKALIKE_RANGES if key == "lookalike_distance_m" else RANGES)[key]  # type: ignore[misc]
     if rng.random() < 0.5:
         return float(rng.uniform(lo, hi))
     return float(lo * (hi / lo) ** rng.random())
 
 
 def _place(rng: np.random.Generator, placed: list[tuple[float, float]], half_fov: float,
-           min_in_path: float, half_width: float) -> tuple[float, float]:
+           min_in_path: float, half_width: float, distance_key: str = "distance_m"
+           ) -> tuple[float, float]:
     """(ahead of the camera, left) m for a new actor ``half_width`` m wide (about):
     behind an earlier one so that they overlap, across the frame edge, or anywhere."""
     r = rng.random()
@@ -99,7 +100,7 @@ def _place(rng: np.random.Generator, placed: list[tuple[float, float]], half_fov
         d0, l0 = placed[int(rng.integers(len(placed)))]
         d = min(d0 + float(rng.uniform(0.6, 5.0)), 44.0)
         return d, l0 * d / d0 + float(rng.uniform(-0.8, 0.8))
-    d = _distance(rng)
+    d = _distance(rng, distance_key)
     edge = float(np.tan(half_fov)) * d
     if r > 1.0 - RANGES["frame_edge_probability"]:  # type: ignore[operator]
         # the centre from one half width inside to 0.7 half widths outside the edge
@@ -153,9 +154,56 @@ def _sky(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
             np.clip(horizon + rng.uniform(-0.04, 0.04, 3), 0, 1))
 
 
-def plan_episode(seed: int, index: int, frames: int, width: int, height: int) -> EpisodePlan:
+LOOKALIKE_RANGES: dict[str, object] = {
+    "actors_per_episode": [3, 5],
+    "lookalike_distance_m": [3.0, 20.0],  # nearer: crops large enough to tell apart
+    "farmer_build": [0.88, 1.12],
+    "long_sleeves_probability": 0.5,
+    "rolled_probability": 0.5,
+    "socks_probability": 0.5,
+    "buffalo_horns": [0.75, 1.25],
+    "member_colour_jitter": [0.97, 1.03],
+}
+
+
+def _lookalike(rng: np.random.Generator, actors: list[dict],
+               gains: dict[int, tuple[float, float, float]]) -> None:
+    """Dress every farmer of the episode in one outfit (shirt, trousers, skin, hat) and
+    give every buffalo one coat, with per-member colour gains within ±3 % of one group
+    gain; what still tells them apart is height, build, sleeves, rolled trousers, socks
+    and horns (drawn per member). Edits ``actors`` and ``gains`` in place."""
+    from paddysim.world import buffalo, farmer
+
+    pick = lambda seq: [float(c) for c in seq[int(rng.integers(len(seq)))]]  # noqa: E731
+    outfit = {"shirt": pick(farmer.CLOTHES), "trousers": pick(farmer.CLOTHES),
+              "skin": pick(farmer.SKIN_TONES)}
+    hat = bool(rng.random() < RANGES["farmer_hat_probability"])  # type: ignore[operator]
+    coat = {"hide": pick(buffalo.HIDE_COLOURS)}
+    group_gain = {kind: rng.uniform(*RANGES["colour_jitter"], 3)  # type: ignore[misc]
+                  for kind in ("farmer", "buffalo")}
+    r = LOOKALIKE_RANGES
+    for i, spec in enumerate(actors):
+        if spec["kind"] == "farmer":
+            spec["hat"] = hat
+            spec["looks"] = {**outfit,
+                             "sleeves": "long" if rng.random() < r["long_sleeves_probability"]
+                             else "short",  # type: ignore[operator]
+                             "rolled": bool(rng.random() < r["rolled_probability"]),  # type: ignore[operator]
+                             "build": round(float(rng.uniform(*r["farmer_build"])), 3)}  # type: ignore[misc]
+        else:
+            spec["looks"] = {**coat,
+                             "socks": bool(rng.random() < r["socks_probability"]),  # type: ignore[operator]
+                             "horns": round(float(rng.uniform(*r["buffalo_horns"])), 3)}  # type: ignore[misc]
+        member = group_gain[spec["kind"]] * rng.uniform(*r["member_colour_jitter"], 3)  # type: ignore[misc]
+        gains[i + 1] = tuple(round(float(g), 4) for g in member)
+
+
+def plan_episode(seed: int, index: int, frames: int, width: int, height: int,
+                 lookalikes: bool = False) -> EpisodePlan:
     """Draw episode ``index`` of a dataset with ``seed``: ``frames`` frames of
-    ``width`` x ``height`` px."""
+    ``width`` x ``height`` px. With ``lookalikes`` the episode holds 3–5 actors and the
+    ones of a class look alike (:func:`_lookalike`; its own stream, so the rest of the
+    draws are those of the plain episode with as many actors)."""
     rng = stream(seed, f"episode-{index}")
     elev, azim = np.radians(_u(rng, "sun_elevation_deg")), np.radians(_u(rng, "sun_azimuth_deg"))
     sun = [float(np.cos(elev) * np.cos(azim)), float(np.cos(elev) * np.sin(azim)),
@@ -180,13 +228,14 @@ def plan_episode(seed: int, index: int, frames: int, width: int, height: int) ->
     duration = (warmup_steps + steps_per_frame * frames) * dt
     min_in_path = 3.0 + speed * duration
     half_fov = np.radians(hfov) / 2
-    lo, hi = RANGES["actors_per_episode"]  # type: ignore[misc]
+    lo, hi = (LOOKALIKE_RANGES if lookalikes else RANGES)["actors_per_episode"]  # type: ignore[misc]
     n_actors = int(rng.integers(lo, hi + 1))
     placed: list[tuple[float, float]] = []
     actors = []
     for _ in range(n_actors):
         buffalo = bool(rng.random() < RANGES["buffalo_share"])  # type: ignore[operator]
-        d, left = _place(rng, placed, half_fov, min_in_path, 0.9 if buffalo else 0.3)
+        d, left = _place(rng, placed, half_fov, min_in_path, 0.9 if buffalo else 0.3,
+                         "lookalike_distance_m" if lookalikes else "distance_m")
         placed.append((d, left))
         actors.append(_actor(rng, buffalo, round(d + MOUNT_FORWARD, 3), round(left, 3)))
     raw = {
@@ -205,10 +254,12 @@ def plan_episode(seed: int, index: int, frames: int, width: int, height: int) ->
                          "passes": 40, "row_length": 80.0},
         "actors": actors,
     }
-    scenario = Scenario(f"dataset-{index}", __file__, validate(raw, "dataset generator", {}))
     zenith, horizon = _sky(rng)
     gains = {i + 1: tuple(round(float(g), 4) for g in rng.uniform(*RANGES["colour_jitter"], 3))
              for i in range(n_actors)}  # type: ignore[misc]
+    if lookalikes:
+        _lookalike(stream(seed, f"lookalikes-{index}"), actors, gains)
+    scenario = Scenario(f"dataset-{index}", __file__, validate(raw, "dataset generator", {}))
     return EpisodePlan(index=index, scenario=scenario, sky_zenith=tuple(zenith.tolist()),
                        sky_horizon=tuple(horizon.tolist()), ripple_px=_u(rng, "ripple_px"),
                        colour_gain=gains, sun_intensity=_u(rng, "sun_intensity"),

@@ -57,6 +57,7 @@ def coco(records: list[dict]) -> dict:
 def remake_command(settings: dict) -> str:
     """The command line that makes this dataset again (any ``--workers``)."""
     crops = " --crops" if settings["crops"] else ""
+    crops += " --lookalikes" if settings.get("lookalikes") else ""
     return (f"paddysim dataset --images {settings['images']} --seed {settings['seed']} "
             f"--size {settings['width']}x{settings['height']} "
             f"--format {','.join(settings['formats'])}{crops} "

@@ -61,6 +61,8 @@ STEP = {
         "for": Field(float, 1e9, minimum=0), "speed": Field(float, 1.0, minimum=0.05,
                                                             maximum=3.0)}),
 }
+FARMER_LOOKS = ("shirt", "trousers", "skin", "sleeves", "rolled", "build")
+BUFFALO_LOOKS = ("hide", "socks", "horns")
 ACTOR = {
     "kind": Field(str, required=True, choices=("farmer", "buffalo")),
     "id": Field(int, None, minimum=1),
@@ -69,6 +71,14 @@ ACTOR = {
     "height": Field(float, None, minimum=1.5, maximum=1.85),
     "shoulder": Field(float, None, minimum=1.3, maximum=1.5),
     "hat": Field(bool, None),
+    # what tells look-alikes apart (paddysim.world.farmer / buffalo); absent keys keep the
+    # looks drawn from the scenario's seed, so older files render as they did
+    "looks": Field(absent_none=True, kind={
+        "shirt": Field("rgb", None), "trousers": Field("rgb", None), "skin": Field("rgb", None),
+        "sleeves": Field(str, None, choices=("short", "long")), "rolled": Field(bool, None),
+        "build": Field(float, None, minimum=0.85, maximum=1.15),
+        "hide": Field("rgb", None), "socks": Field(bool, None),
+        "horns": Field(float, None, minimum=0.7, maximum=1.3)}),
     "posture": Field(str, None),
     "script": Field(("list", STEP), []),
     # stop or step around the machine instead of walking through it (paddysim.world.yielding)
@@ -257,6 +267,11 @@ def validate(raw: Any, source: str, lines: dict[tuple, int]) -> dict:
         if actor["posture"] is not None and actor["posture"] not in postures:
             v.fail(("actors", i, "posture"), f"{actor['posture']!r} is not a {actor['kind']} "
                    f"posture ({', '.join(postures)})")
+        own = FARMER_LOOKS if actor["kind"] == "farmer" else BUFFALO_LOOKS
+        for key, value in (actor["looks"] or {}).items():
+            if value is not None and key not in own:
+                v.fail(("actors", i, "looks", key), f"a {actor['kind']}'s looks take "
+                       f"{', '.join(own)}, not {key!r}")
         for j, step in enumerate(actor["script"]):
             path = ("actors", i, "script", j)
             present = [k for k in STEP_KEYS if step.get(k) is not None]

@@ -81,10 +81,12 @@ def make_actor(client: int, actor_id: int, kind: str, motion: Motion, rng: np.ra
     """Build an actor's looks (drawn from ``rng`` unless overridden) and bodies."""
     if kind == "farmer":
         looks = farmer.random_looks(rng, looks_overrides.get("height"), looks_overrides.get("hat"))
+        looks = farmer.with_overrides(looks, looks_overrides.get("looks") or {})
         parts = farmer.build_parts(looks)
         q = farmer.POSTURES[motion.posture if motion.posture != "walk" else "stand"].copy()
     else:
         looks = buffalo.random_looks(rng, looks_overrides.get("shoulder"))
+        looks = buffalo.with_overrides(looks, looks_overrides.get("looks") or {})
         parts = buffalo.build_parts(looks)
         motion.rest_posture = "stand"
         q = buffalo.POSTURES["stand"].copy()

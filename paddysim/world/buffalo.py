@@ -6,7 +6,7 @@ Root frame on the water surface under the body centre, x forward; soles ``sink``
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -30,6 +30,21 @@ class BuffaloLooks:
     shoulder: float
     hide: tuple[float, float, float]
     sink: float = 0.25
+    # what tells two buffaloes of one coat apart: pale lower legs ("socks", common on
+    # swamp buffaloes) and horn length (scale); the defaults are the looks every buffalo
+    # had before these keys existed
+    socks: bool = False
+    horns: float = 1.0
+
+
+SOCKS_RGB = (0.62, 0.58, 0.55)
+
+
+def with_overrides(looks: BuffaloLooks, overrides: dict) -> BuffaloLooks:
+    """``looks`` with the scenario's ``looks`` keys that are set (colours as lists)."""
+    given = {k: (tuple(overrides[k]) if isinstance(overrides[k], list) else overrides[k])
+             for k in ("hide", "socks", "horns") if overrides.get(k) is not None}
+    return replace(looks, **given)
 
 
 def random_looks(rng: np.random.Generator, shoulder: float | None = None) -> BuffaloLooks:
@@ -57,13 +72,15 @@ def build_parts(looks: BuffaloLooks) -> list[Part]:
     ]
     for leg in ("fl", "fr", "hl", "hr"):
         parts.append(Part(f"upper_{leg}", "capsule", (0.09 * k, 0.38 * k), hide))
-        parts.append(Part(f"lower_{leg}", "capsule", (0.055 * k, 0.42 * k), darker))
+        lower = (*SOCKS_RGB, 1.0) if looks.socks else darker
+        parts.append(Part(f"lower_{leg}", "capsule", (0.055 * k, 0.42 * k), lower))
     parts.append(Part("tail", "capsule", (0.025 * k, 0.55 * k), darker, collide=False))
     horn = (0.62, 0.58, 0.5, 1.0)
     for side in ("l", "r"):
         for i in range(HORN_SEGMENTS):
             r = (0.045 - 0.008 * i) * k
-            parts.append(Part(f"horn_{side}{i}", "capsule", (r, 0.13 * k), horn, collide=False))
+            parts.append(Part(f"horn_{side}{i}", "capsule", (r, 0.13 * k * looks.horns), horn,
+                              collide=False))
     return parts
 
 
@@ -105,7 +122,7 @@ def pose_parts(looks: BuffaloLooks, q: np.ndarray, phase: float) -> tuple[np.nda
         prev = head_c + head_r @ np.array([-0.12 * k, side * 0.07 * k, 0.12 * k])
         for i in range(HORN_SEGMENTS):
             ang = (i + 1) / HORN_SEGMENTS * 1.9
-            step = 0.14 * k * np.array([-0.35 - 0.4 * np.sin(ang) + 0.2, side * np.cos(ang * 0.7),
+            step = 0.14 * k * looks.horns * np.array([-0.35 - 0.4 * np.sin(ang) + 0.2, side * np.cos(ang * 0.7),
                                         0.45 * np.sin(ang)])
             nxt = prev + step
             poses.append(((prev + nxt) / 2, align_z_to(nxt - prev)))

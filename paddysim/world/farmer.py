@@ -8,7 +8,7 @@ the body height (anthropometric ratios). Postures are vectors of joint angles (r
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -43,6 +43,20 @@ class FarmerLooks:
     skin: tuple[float, float, float]
     hat: bool
     sink: float = 0.22  # sole depth below the water surface (m)
+    # what tells two farmers in one outfit apart: long sleeves cover the forearms, rolled
+    # trousers bare the shins, and ``build`` scales girth (not height); the defaults are
+    # the looks every farmer had before these keys existed
+    sleeves: str = "short"
+    rolled: bool = True
+    build: float = 1.0
+
+
+def with_overrides(looks: FarmerLooks, overrides: dict) -> FarmerLooks:
+    """``looks`` with the scenario's ``looks`` keys that are set (colours as lists)."""
+    keys = ("shirt", "trousers", "skin", "sleeves", "rolled", "build")
+    given = {k: (tuple(overrides[k]) if isinstance(overrides[k], list) else overrides[k])
+             for k in keys if overrides.get(k) is not None}
+    return replace(looks, **given)
 
 
 def random_looks(rng: np.random.Generator, height: float | None = None,
@@ -67,20 +81,23 @@ def _dims(h: float) -> dict[str, float]:
 def build_parts(looks: FarmerLooks) -> list[Part]:
     """The farmer's parts, in the order :func:`pose_parts` poses them."""
     d = _dims(looks.height)
-    h = looks.height
+    h, g = looks.height, looks.build  # g: girth, on radii and widths only
     rgba = lambda c: (*c, 1.0)  # noqa: E731
+    shins = looks.skin if looks.rolled else looks.trousers
+    forearms = looks.shirt if looks.sleeves == "long" else looks.skin
     parts = [
-        Part("pelvis", "ellipsoid", (0.075 * h, 0.10 * h, 0.06 * h), rgba(looks.trousers)),
-        Part("torso", "ellipsoid", (0.065 * h, 0.105 * h, 0.165 * h), rgba(looks.shirt)),
+        Part("pelvis", "ellipsoid", (0.075 * h * g, 0.10 * h * g, 0.06 * h),
+             rgba(looks.trousers)),
+        Part("torso", "ellipsoid", (0.065 * h * g, 0.105 * h * g, 0.165 * h), rgba(looks.shirt)),
         Part("head", "ellipsoid", (0.058 * h, 0.052 * h, d["head"]), rgba(looks.skin)),
-        Part("thigh_l", "capsule", (d["r_thigh"], d["thigh"]), rgba(looks.trousers)),
-        Part("thigh_r", "capsule", (d["r_thigh"], d["thigh"]), rgba(looks.trousers)),
-        Part("shin_l", "capsule", (d["r_shin"], d["shin"] - d["r_shin"]), rgba(looks.skin)),
-        Part("shin_r", "capsule", (d["r_shin"], d["shin"] - d["r_shin"]), rgba(looks.skin)),
-        Part("arm_l", "capsule", (d["r_arm"], d["upper_arm"]), rgba(looks.shirt)),
-        Part("arm_r", "capsule", (d["r_arm"], d["upper_arm"]), rgba(looks.shirt)),
-        Part("fore_l", "capsule", (d["r_fore"], d["forearm"]), rgba(looks.skin)),
-        Part("fore_r", "capsule", (d["r_fore"], d["forearm"]), rgba(looks.skin)),
+        Part("thigh_l", "capsule", (d["r_thigh"] * g, d["thigh"]), rgba(looks.trousers)),
+        Part("thigh_r", "capsule", (d["r_thigh"] * g, d["thigh"]), rgba(looks.trousers)),
+        Part("shin_l", "capsule", (d["r_shin"] * g, d["shin"] - d["r_shin"]), rgba(shins)),
+        Part("shin_r", "capsule", (d["r_shin"] * g, d["shin"] - d["r_shin"]), rgba(shins)),
+        Part("arm_l", "capsule", (d["r_arm"] * g, d["upper_arm"]), rgba(looks.shirt)),
+        Part("arm_r", "capsule", (d["r_arm"] * g, d["upper_arm"]), rgba(looks.shirt)),
+        Part("fore_l", "capsule", (d["r_fore"] * g, d["forearm"]), rgba(forearms)),
+        Part("fore_r", "capsule", (d["r_fore"] * g, d["forearm"]), rgba(forearms)),
     ]
     if looks.hat:
         parts.append(Part("hat", "mesh", (), (0.86, 0.78, 0.55, 1.0),
@@ -108,6 +125,8 @@ def pose_parts(looks: FarmerLooks, q: np.ndarray) -> tuple[np.ndarray, np.ndarra
     """Part poses for joint angles ``q``: positions (P, 3) m and rotations (P, 3, 3),
     in the root frame, in :func:`build_parts` order."""
     d = _dims(looks.height)
+    d["hip_w"] *= looks.build
+    d["shoulder_w"] *= looks.build
     sole = -looks.sink
     down = lambda ang: np.array([np.sin(ang), 0.0, -np.cos(ang)])  # noqa: E731
     legs = []

@@ -94,7 +94,8 @@ class World:
         looks_rng = stream(seed, "looks")
         for spec in d["actors"]:
             motion = self._motion(spec, stream(seed, f"actor-{spec['id']}"))
-            overrides = {k: spec[k] for k in ("height", "hat", "shoulder") if spec[k] is not None}
+            overrides = {k: spec[k] for k in ("height", "hat", "shoulder", "looks")
+                         if spec[k] is not None}
             self.actors.append(make_actor(cid, spec["id"], spec["kind"], motion, looks_rng,
                                           reflect, overrides))
         self._by_id = {a.actor_id: a for a in self.actors}

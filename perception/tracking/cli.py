@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
+from perception.errors import InputError
 from perception.tracking.config import TrackerConfig
 
 _D = TrackerConfig()
@@ -63,7 +65,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.add_argument("--epochs", type=int, default=20)
     t.add_argument("--batch-size", type=int, default=64)
     t.add_argument("--lr", type=float, default=1e-3)
-    t.add_argument("--loss", choices=["cosine-softmax", "triplet"], default="cosine-softmax")
+    t.add_argument("--loss", choices=["cosine-softmax", "triplet", "both"],
+                   default="cosine-softmax", help="both = cosine softmax + batch-hard triplet")
+    t.add_argument("--sampler", choices=["random", "groups"], default="random",
+                   help="groups: P x K batches of whole scenes, so that look-alikes of one "
+                        "scene are each other's negatives (hard-negative mining)")
+    t.add_argument("--crops-per-identity", type=int, default=4, help="K of --sampler groups")
+    t.add_argument("--init", default=None, metavar="FILE", help="start from this encoder.pt")
     t.add_argument("--held-out", type=float, default=0.2, help="fraction of identities held out")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--threads", type=int, default=None, help="torch threads")
@@ -72,7 +80,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _track(args: argparse.Namespace) -> int:
-    from perception.errors import InputError
     from perception.tracking.mot_app import track_file
 
     try:
@@ -109,7 +116,12 @@ def _track(args: argparse.Namespace) -> int:
 def _train_encoder(args: argparse.Namespace) -> int:
     from perception.tracking.encoder_train import TrainConfig, train_to_folder
 
-    names = ("epochs", "batch_size", "lr", "loss", "held_out", "seed", "threads")
+    names = ("epochs", "batch_size", "lr", "loss", "held_out", "seed", "threads", "sampler",
+             "crops_per_identity", "init")
+    if args.crops_per_identity < 2:
+        raise InputError(f"--crops-per-identity must be 2 or more, got {args.crops_per_identity}.")
+    if args.init is not None and not Path(args.init).is_file():
+        raise InputError(f"--init {args.init}: no such encoder weights file.")
     config = TrainConfig(**{name: getattr(args, name) for name in names})
     metrics = train_to_folder(args.crops, args.out, config, quiet=args.quiet)
     if not args.quiet:
@@ -117,6 +129,7 @@ def _train_encoder(args: argparse.Namespace) -> int:
             json.dumps(
                 {
                     "rank1_held_out": metrics["rank1_held_out"],
+                    "reid_held_out": metrics.get("reid_held_out"),
                     "final_loss": metrics["loss_per_epoch"][-1],
                 }
             )

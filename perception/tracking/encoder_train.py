@@ -1,8 +1,13 @@
 """Training the appearance encoder on identity-labelled crops (one folder per identity).
 
-Loss: cosine softmax (Wojke & Bewley 2018, the reference authors' choice) or batch-hard
-triplet. Some identities are held out and never trained on; re-identification rank-1 on
-them (each crop as query against all other held-out crops, cosine distance) is reported.
+Loss: cosine softmax (Wojke & Bewley 2018, the reference authors' choice), batch-hard
+triplet (Hermans et al. 2017), or both summed. Batches are random crops, or
+(``sampler="groups"``) P×K batches built scene by scene: every identity of a scene (a
+folder ``<scene>-<actor>``, as ``paddysim dataset --crops`` names them) with K crops each,
+so that the hardest negative a triplet sees is a look-alike from the same scene. Some
+identities are held out and never trained on; on them the metrics report rank-1 against
+all held-out crops and rank-1 / mAP against each query's own scene
+(:mod:`perception.tracking.reid_eval`).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from torch import nn
 from perception.errors import InputError
 from perception.fileio import write_text_atomic as atomic_write_text
 from perception.tracking.encoder import AppearanceEncoder
+from perception.tracking.reid_eval import reid_scores
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp"}
 
@@ -31,12 +37,43 @@ class TrainConfig:
     epochs: int = 20
     batch_size: int = 64
     lr: float = 1e-3
-    loss: str = "cosine-softmax"  # or "triplet"
+    loss: str = "cosine-softmax"  # or "triplet", or "both" (summed)
+    sampler: str = "random"  # or "groups" (P x K batches of whole scenes)
+    crops_per_identity: int = 4  # K of the groups sampler
+    init: str | None = None  # start from this encoder.pt
     margin: float = 0.3
     held_out: float = 0.2
     seed: int = 0
     input_hw: tuple[int, int] = (128, 64)
     threads: int | None = None
+
+
+@dataclass
+class CropSet:
+    """Identity crops: ``images (N, H, W, 3)`` uint8 RGB, ``labels (N,)`` identity index,
+    ``names`` identity folder names, ``groups (N,)`` scene index (the folder name before
+    its last ``-``), ``frames (N,)`` frame index (the file stem when it is a number, else
+    the file's rank in its folder)."""
+
+    images: np.ndarray
+    labels: np.ndarray
+    names: list[str]
+    groups: np.ndarray
+    frames: np.ndarray
+
+
+def load_crop_set(root: str | Path, input_hw: tuple[int, int]) -> CropSet:
+    """Read ``root/<identity>/*.jpg|png`` (see :class:`CropSet`)."""
+    images, labels, names = load_crops(root, input_hw)
+    scene = {name: name.rsplit("-", 1)[0] for name in names}
+    scenes = {s: i for i, s in enumerate(sorted(set(scene.values())))}
+    frames = []
+    for name in names:
+        files = sorted(p for p in (Path(root) / name).iterdir()
+                       if p.suffix.lower() in IMAGE_SUFFIXES)
+        frames += [int(f.stem) if f.stem.isdigit() else k for k, f in enumerate(files)]
+    groups = np.array([scenes[scene[names[lab]]] for lab in labels.tolist()])
+    return CropSet(images, labels, names, groups, np.array(frames))
 
 
 def load_crops(
@@ -94,28 +131,69 @@ class CosineSoftmax(nn.Module):
         return nn.functional.softplus(self.raw_scale) * (f @ w.T)
 
 
+def _scene_batches(labels: np.ndarray, groups: np.ndarray, batch_size: int, k: int,
+                   rng: np.random.Generator) -> list[np.ndarray]:
+    """One epoch of P×K batches (indices into ``labels``): scenes in random order, each
+    adding all its identities with ``k`` crops each (drawn with replacement when an
+    identity has fewer), until a batch holds ``batch_size`` crops or more."""
+    by_id = {lab: np.flatnonzero(labels == lab) for lab in np.unique(labels).tolist()}
+    id_scene = {lab: int(groups[idx[0]]) for lab, idx in by_id.items()}
+    scenes: dict[int, list[int]] = {}
+    for lab, sc in id_scene.items():
+        scenes.setdefault(sc, []).append(lab)
+    batches, current = [], []
+    for sc in rng.permutation(sorted(scenes)).tolist():
+        for lab in scenes[sc]:
+            idx = by_id[lab]
+            current.append(rng.choice(idx, size=k, replace=len(idx) < k))
+        if sum(len(c) for c in current) >= batch_size:
+            batches.append(np.concatenate(current))
+            current = []
+    return batches
+
+
+def _jitter(x: torch.Tensor, gen: torch.Generator, shift: int = 4) -> torch.Tensor:
+    """Horizontal flips (half) and a random shift of up to ``shift`` px, per batch."""
+    flip = torch.rand(len(x), generator=gen) < 0.5
+    x = torch.where(flip[:, None, None, None], x.flip(3), x)
+    dy, dx = (int(v) for v in torch.randint(-shift, shift + 1, (2,), generator=gen))
+    return torch.roll(x, shifts=(dy, dx), dims=(2, 3))
+
+
 def train(
     crops: np.ndarray,
     labels: np.ndarray,
     config: TrainConfig,
     steps: int | None = None,
     progress: bool = False,
+    groups: np.ndarray | None = None,
+    frames: np.ndarray | None = None,
 ) -> tuple[AppearanceEncoder, dict]:
     """Train on the non-held-out identities; returns the encoder and metrics (losses per
-    epoch, ``rank1_held_out``). ``steps`` caps the optimiser steps (tests)."""
-    if config.loss not in ("cosine-softmax", "triplet"):
-        raise InputError(f"loss must be 'cosine-softmax' or 'triplet', got {config.loss!r}.")
+    epoch, ``rank1_held_out``, and with ``groups``/``frames`` the scene-gallery scores
+    ``reid_held_out``). ``steps`` caps the optimiser steps (tests)."""
+    if config.loss not in ("cosine-softmax", "triplet", "both"):
+        raise InputError(f"loss must be 'cosine-softmax', 'triplet' or 'both', got {config.loss!r}.")
+    if config.sampler not in ("random", "groups"):
+        raise InputError(f"sampler must be 'random' or 'groups', got {config.sampler!r}.")
     if config.threads is not None:
         torch.set_num_threads(config.threads)
+    groups = np.zeros(len(labels), dtype=int) if groups is None else np.asarray(groups)
     rng = np.random.default_rng(config.seed)
     ids = np.unique(labels)
     n_hold = max(2, int(round(config.held_out * len(ids)))) if len(ids) >= 5 else 0
     held = set(rng.permutation(ids)[:n_hold].tolist())
     train_mask = np.array([lab not in held for lab in labels.tolist()])
-    tr_x, tr_y = crops[train_mask], labels[train_mask]
+    tr_x, tr_y, tr_g = crops[train_mask], labels[train_mask], groups[train_mask]
     remap = {c: i for i, c in enumerate(np.unique(tr_y).tolist())}
     tr_y = np.array([remap[c] for c in tr_y.tolist()])
-    enc = AppearanceEncoder.new({"input_hw": list(config.input_hw)}, seed=config.seed)
+    if config.init:
+        enc = AppearanceEncoder.from_weights(config.init)
+        if tuple(enc.config["input_hw"]) != tuple(config.input_hw):
+            raise InputError(f"{config.init}: its crops are {enc.config['input_hw']} px, the "
+                             f"training's {list(config.input_hw)}.")
+    else:
+        enc = AppearanceEncoder.new({"input_hw": list(config.input_hw)}, seed=config.seed)
     head = CosineSoftmax(enc.dim, len(remap))
     params = list(enc.net.parameters()) + (
         list(head.parameters()) if config.loss != "triplet" else []
@@ -126,21 +204,23 @@ def train(
     done = 0
     enc.net.train()
     for epoch in range(config.epochs):
-        perm = torch.randperm(len(tr_x), generator=gen).numpy()
+        if config.sampler == "groups":
+            batches = _scene_batches(tr_y, tr_g, config.batch_size, config.crops_per_identity, rng)
+        else:
+            perm = torch.randperm(len(tr_x), generator=gen).numpy()
+            batches = [perm[i : i + config.batch_size] for i in range(0, len(perm), config.batch_size)]
         total, count = 0.0, 0
-        for start in range(0, len(perm), config.batch_size):
-            idx = perm[start : start + config.batch_size]
+        for idx in batches:
             if len(idx) < 2:
                 continue
-            x = enc.preprocess(tr_x[idx])
-            flip = torch.rand(len(idx), generator=gen) < 0.5
-            x = torch.where(flip[:, None, None, None], x.flip(3), x)
+            x = _jitter(enc.preprocess(tr_x[idx]), gen)
             y = torch.from_numpy(tr_y[idx])
             f = enc.net(x)
-            if config.loss == "triplet":
-                loss = _batch_hard_triplet(f, y, config.margin)
-            else:
-                loss = nn.functional.cross_entropy(head(f), y)
+            loss = torch.zeros(())
+            if config.loss in ("triplet", "both"):
+                loss = loss + _batch_hard_triplet(f, y, config.margin)
+            if config.loss in ("cosine-softmax", "both"):
+                loss = loss + nn.functional.cross_entropy(head(f), y)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -161,22 +241,33 @@ def train(
         "held_out_identities": int(n_hold),
         "train_crops": int(len(tr_x)),
     }
+    metrics["rank1_held_out"] = None
     if n_hold:
         hx, hy = crops[~train_mask], labels[~train_mask]
-        feats = np.concatenate([enc.embed(hx[i : i + 256]) for i in range(0, len(hx), 256)])
+        feats = embed_all(enc, hx)
         metrics["rank1_held_out"] = rank1(feats, hy)
-    else:
-        metrics["rank1_held_out"] = None
+        if frames is not None:
+            metrics["reid_held_out"] = reid_scores(feats, hy, groups[~train_mask],
+                                                   np.asarray(frames)[~train_mask])
     return enc, metrics
+
+
+def embed_all(enc: AppearanceEncoder, images: np.ndarray, batch: int = 256) -> np.ndarray:
+    """Descriptors ``(N, dim)`` of crops ``(N, H, W, 3)`` (already at the encoder's size)."""
+    if len(images) == 0:
+        return np.zeros((0, enc.dim), dtype=np.float32)
+    return np.concatenate([enc.embed(images[i : i + batch]) for i in range(0, len(images), batch)])
 
 
 def train_to_folder(
     crops_dir: str | Path, out_dir: str | Path, config: TrainConfig, quiet: bool = False
 ) -> dict:
     """Load crops, train, write ``encoder.pt`` and ``metrics.json`` into ``out_dir``."""
-    crops, labels, names = load_crops(crops_dir, config.input_hw)
+    data = load_crop_set(crops_dir, config.input_hw)
     progress = not quiet and sys.stderr.isatty()
-    enc, metrics = train(crops, labels, config, progress=progress)
+    enc, metrics = train(data.images, data.labels, config, progress=progress,
+                         groups=data.groups, frames=data.frames)
+    names = data.names
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     enc.save(out / "encoder.pt")

@@ -144,9 +144,23 @@ def test_crops_are_the_visible_boxes(dataset: Path, tmp_path: Path) -> None:
             big = lb["visibility"] >= labels.CROP_MIN_VISIBILITY and \
                 lb["y2"] - lb["y1"] >= labels.CROP_MIN_HEIGHT
             assert crop.is_file() == big
-            if big:
-                assert cv2.imread(str(crop)).shape[:2] == (lb["y2"] - lb["y1"],
-                                                           lb["x2"] - lb["x1"])
+            if not big:
+                continue
+            # cut as the tracker cuts for the CNN: widened about the centre to 1:2, clipped
+            # to the image; boxes.txt holds the object's box inside the crop
+            h, w = cv2.imread(str(crop)).shape[:2]
+            bw, bh = lb["x2"] - lb["x1"], lb["y2"] - lb["y1"]
+            x1, y1 = lb["x1"], lb["y1"]
+            boxes = dict(line.split(" ", 1) for line in
+                         (crop.parent / "boxes.txt").read_text().splitlines())
+            bx1, by1, bx2, by2 = (int(v) for v in boxes[crop.name].split())
+            assert (bx2 - bx1, by2 - by1) == (bw, bh)
+            assert w >= bw and h >= bh
+            wide = max(bw, bh / 2)  # the 1:2 window before clipping
+            unclipped = x1 - (wide - bw) / 2 >= 1 and lb["x2"] + (wide - bw) / 2 <= W - 1 \
+                and y1 - (2 * wide - bh) / 2 >= 1 and lb["y2"] + (2 * wide - bh) / 2 <= H - 1
+            if unclipped:
+                assert abs(h - 2 * w) <= 2
 
 
 def test_render_episode_writes_only_the_formats_asked_for(tmp_path: Path) -> None:
@@ -183,3 +197,24 @@ def test_bad_output_folders_exit_2(dataset: Path, tmp_path: Path) -> None:
     other = [*ARGS]
     other[other.index("--seed") + 1] = "5"  # resuming with other settings is refused
     assert cli.main(["dataset", "--out", str(dataset), *other]) == 2
+
+
+def test_lookalike_episodes_dress_each_class_alike() -> None:
+    plain = plan_episode(7, 3, 4, 320, 240)
+    alike = plan_episode(7, 3, 4, 320, 240, lookalikes=True)
+    actors = alike.scenario.data["actors"]
+    assert 3 <= len(actors) <= 5
+    farmers = [a for a in actors if a["kind"] == "farmer"]
+    buffaloes = [a for a in actors if a["kind"] == "buffalo"]
+    for group, keys in ((farmers, ("shirt", "trousers", "skin")), (buffaloes, ("hide",))):
+        for key in keys:
+            assert len({tuple(a["looks"][key]) for a in group}) <= 1
+    assert len({a["hat"] for a in farmers}) <= 1
+    # member colour gains stay within ±3 % of one another's group gain (ratio ≤ 1.03/0.97)
+    for group in (farmers, buffaloes):
+        gains = np.array([alike.colour_gain[a["id"]] for a in group])
+        if len(gains) > 1:
+            assert (gains.max(0) / gains.min(0)).max() <= 1.03 / 0.97 + 1e-3
+    # the plain episode has no looks keys and draws as before the option existed
+    assert all(a["looks"] is None for a in plain.scenario.data["actors"])
+    assert plain.scenario.data["camera"] == alike.scenario.data["camera"]
