@@ -20,6 +20,7 @@ import sys
 import time
 from pathlib import Path
 
+from paddysim.encoder_card import write_encoder_card
 from paddysim.sim_card import write_sim_card
 
 BIN = Path(sys.executable).parent
@@ -46,6 +47,16 @@ THIRD_IMAGES, THIRD_SEED = 4800, 3
 SIM_IMAGES, SIM_SEED, SIM_EPOCHS = 5313, 11, 11
 HELDOUT3_IMAGES, HELDOUT3_SEED = 300, 5001
 AB_IMAGES = 3666
+# The look-alike appearance encoder (#15): fine-tuned from the `encoder` step's file on
+# crops of look-alike scenes (paddysim dataset --lookalikes), P x K batches of whole scenes
+# and cosine softmax + batch-hard triplet; scored on look-alike scenes of an unseen seed
+# and in the closed loop on the identity scenarios with the previous and the shipped
+# detector (the -d file and the sim-recipe one).
+REID_IMAGES, REID_SEED = 2400, 21
+REID_HELDOUT_IMAGES, REID_HELDOUT_SEED = 720, 5021
+REID_EPOCHS, REID_LR = "10", "3e-4"
+IDENTITY_SCENES = ("identity_crew_row,identity_herd,identity_cross_return,"
+                   "identity_hidden_by_buffalo,two_farmers_overlap")
 AB_ROWS: dict[str, list[str]] = {
     "sim": ["--recipe", "sim"],
     "paper": ["--recipe", "paper"],
@@ -105,6 +116,36 @@ def steps(data: Path) -> dict[str, list[str]]:
                                    str(data / "yolov3-paddy-lite-d" / "best.pt"),
                                    str(data / "yolov3-paddy-lite-sim" / "best.pt")),
     }
+    def reid_dataset(images: int, out: str, seed: int) -> list[str]:
+        return [*dataset(images, out, seed, 12), "--crops", "--lookalikes"]
+
+    old_enc, new_enc = str(data / "encoder" / "encoder.pt"), \
+        str(data / "encoder-lookalike" / "encoder.pt")
+    detectors = {"d": str(data / "yolov3-paddy-lite-d" / "best.pt"),
+                 "sim": str(data / "yolov3-paddy-lite-sim" / "best.pt")}
+    loop = {}
+    for tag, weights in detectors.items():
+        for what, compare in (("cnn", f"encoder.weights={old_enc},{new_enc}"),
+                              ("other", "encoder.kind=histogram,constant")):
+            loop[f"encoder-loop-{tag}-{what}"] = [
+                pd, "suite", "--scenarios", IDENTITY_SCENES, "--weights", weights,
+                "--compare", compare, "--out", str(data / "encoder-loop" / f"{tag}-{what}"),
+                "--quiet"]
+    reid_steps = {
+        "reid-heldout": reid_dataset(REID_HELDOUT_IMAGES, "reid-heldout-5021", REID_HELDOUT_SEED),
+        "reid-data": reid_dataset(REID_IMAGES, "reid-train-21", REID_SEED),
+        "encoder-lookalike": [pc, "train-encoder", "--crops",
+                              str(data / "reid-train-21" / "crops"), "--out",
+                              str(data / "encoder-lookalike"), "--init", old_enc, "--sampler",
+                              "groups", "--loss", "both", "--epochs", REID_EPOCHS, "--lr",
+                              REID_LR, "--threads", "2", "--quiet"],
+        "encoder-eval": [pc, "evaluate-encoder", "--crops",
+                         str(data / "reid-heldout-5021" / "crops"), "--encoder",
+                         f"cnn:{old_enc}", "--encoder", f"cnn:{new_enc}", "--encoder",
+                         "histogram", "--encoder", "constant", "--json",
+                         str(data / "encoder-eval.json")],
+        **loop,
+    }
     return {
         "data": [pd, "dataset", "--images", str(TRAIN_IMAGES), "--out", str(data / "train"),
                  "--seed", str(TRAIN_SEED), "--workers", "2", "--crops",
@@ -149,6 +190,7 @@ def steps(data: Path) -> dict[str, list[str]]:
                            str(data / "yolov3-paddy-lite-d" / "best.pt"), "--data",
                            str(data / "heldout-2"), "--json", str(data / "heldout-2-eval.json")],
         **sim_steps,
+        **reid_steps,
     }
 
 
@@ -328,7 +370,9 @@ def main(argv: list[str] | None = None) -> int:
             _card_detector(name, data, out, log)
     if (data / "yolov3-paddy-lite-sim" / "summary.json").exists() and "paddy-lite-sim" in log:
         write_sim_card(data, out, log, SIM_IMAGES)
-    if (data / "encoder" / "metrics.json").exists():
+    if (data / "encoder-lookalike" / "metrics.json").exists() and "encoder-lookalike" in log:
+        write_encoder_card(data, out, log)
+    elif (data / "encoder" / "metrics.json").exists():
         _card_encoder(data, out, log)
     return 0
 

@@ -183,6 +183,14 @@ def train(
     ids = np.unique(labels)
     n_hold = max(2, int(round(config.held_out * len(ids)))) if len(ids) >= 5 else 0
     held = set(rng.permutation(ids)[:n_hold].tolist())
+    scene_ids = {g: np.unique(labels[groups == g]).tolist() for g in np.unique(groups).tolist()}
+    if n_hold and len(scene_ids) >= 5:  # hold out whole scenes: look-alikes stay together
+        held = set()
+        for g in rng.permutation(sorted(scene_ids)).tolist():
+            if len(held) >= n_hold:
+                break
+            held.update(scene_ids[g])
+        n_hold = len(held)
     train_mask = np.array([lab not in held for lab in labels.tolist()])
     tr_x, tr_y, tr_g = crops[train_mask], labels[train_mask], groups[train_mask]
     remap = {c: i for i, c in enumerate(np.unique(tr_y).tolist())}

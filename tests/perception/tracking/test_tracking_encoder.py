@@ -97,3 +97,63 @@ def test_train_encoder_cli(tmp_path: Path) -> None:
     enc = AppearanceEncoder.from_weights(tmp_path / "out" / "encoder.pt")
     assert enc.dim == 128 and (tmp_path / "out" / "metrics.json").is_file()
     assert main(["train-encoder", "--crops", str(tmp_path / "nope"), "--out", str(tmp_path)]) == 2
+
+
+def test_scene_batches_hold_whole_scenes_with_k_crops_each() -> None:
+    from perception.tracking.encoder_train import _scene_batches
+
+    labels = np.repeat(np.arange(6), [5, 2, 6, 3, 4, 8])  # identity 1 has fewer than K
+    groups = np.array([0, 0, 1, 1, 2, 2])[labels]  # three scenes of two identities
+    batches = _scene_batches(labels, groups, batch_size=8, k=4, rng=np.random.default_rng(0))
+    assert len(batches) == 3
+    for b in batches:
+        ids, counts = np.unique(labels[b], return_counts=True)
+        assert (counts == 4).all() and len(ids) == 2
+        assert len(set(groups[b].tolist())) == 1  # both look-alikes of one scene together
+
+
+def test_groups_sampler_with_both_losses_from_init(tmp_path: Path) -> None:
+    torch.set_num_threads(1)
+    x, y = _crops(n_ids=10, per_id=6)
+    groups = y // 2  # five scenes of two identities
+    frames = np.tile(np.arange(6) * 3, 10)
+    start = AppearanceEncoder.new({"input_hw": list(HW)}, seed=3)
+    start.save(tmp_path / "start.pt")
+    cfg = TrainConfig(epochs=6, batch_size=16, lr=3e-3, loss="both", sampler="groups",
+                      input_hw=HW, held_out=0.2, init=str(tmp_path / "start.pt"))
+    _, metrics = train(x, y, cfg, groups=groups, frames=frames)
+    assert metrics["loss_per_epoch"][-1] < metrics["loss_per_epoch"][0]
+    # one whole scene is held out: each of its 12 crops queries its look-alike scene
+    assert metrics["held_out_identities"] == 2
+    assert metrics["reid_held_out"]["queries"] == 12
+    with pytest.raises(InputError, match="sampler"):
+        train(x, y, TrainConfig(sampler="pairs", input_hw=HW))
+    wrong = TrainConfig(input_hw=(64, 32), init=str(tmp_path / "start.pt"))
+    with pytest.raises(InputError, match="crops are"):
+        train(x, y, wrong)
+
+
+def test_evaluate_encoder_cli(tmp_path: Path, capsys) -> None:
+    import json
+
+    from perception.cli import main
+
+    x, y = _crops(n_ids=4, per_id=4)
+    for i, (img, lab) in enumerate(zip(x, y, strict=True)):
+        folder = tmp_path / "crops" / f"ep{lab // 2:06d}-{lab}"
+        folder.mkdir(parents=True, exist_ok=True)
+        cv2.imwrite(str(folder / f"{3 * (i % 4):03d}.png"), img[:, :, ::-1])
+    out = tmp_path / "eval.json"
+    assert main(["evaluate-encoder", "--crops", str(tmp_path / "crops"), "--encoder",
+                 "histogram", "--encoder", "constant", "--json", str(out)]) == 0
+    rows = {r["encoder"]: r for r in json.loads(out.read_text())["results"]}
+    # two colour identities per scene: the histogram tells them apart, a constant cannot
+    assert rows["histogram"]["scene"]["rank1"] == 1.0
+    assert rows["histogram"]["scene"]["queries"] == 16
+    assert rows["constant"]["scene"]["mAP"] < 0.9
+    assert rows["histogram"]["ms_per_10_crops"] > 0
+    (tmp_path / "crops" / "ep000000-0" / "boxes.txt").write_text("000.png 0 0 5\n")
+    capsys.readouterr()
+    assert main(["evaluate-encoder", "--crops", str(tmp_path / "crops")]) == 2
+    assert "boxes.txt, line 1" in capsys.readouterr().err
+    assert main(["evaluate-encoder", "--crops", str(tmp_path / "nope")]) == 2
