@@ -17,10 +17,11 @@ actors:
     heading: 90
     script:
       - follow: {actor: 1, distance: 2.6, speed: 0.9}
-# regression gates for the shipped weights (measured values minus a margin; the
-# issue-6 goals, e.g. IDF1 >= 0.95 here, are not reached yet: see assets/models/*.md)
+# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-16 (IDSW 0, IDF1 0.992, HOTA 0.794, mIoU 0.892)
+# minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0)
 expect:
-  detection.mIoU: {min: 0.84}
+  detection.mIoU: {min: 0.86}
   tracking.IDF1: {min: 0.96}
-  tracking.IDSW: {max: 1}
-  tracking.HOTA: {min: 0.75}
+  tracking.IDSW: {max: 0}
+  tracking.HOTA: {min: 0.76}
