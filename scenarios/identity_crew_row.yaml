@@ -43,10 +43,10 @@ actors:
         for: 3.0
       - walk_to: [13.0, 0.0]
         speed: 0.4
-# regression gates with the shipped detector and the default tracker (deepsort), measured
-# 2026-12-15 (IDSW 4, IDF1 0.817, mIoU 0.702) minus a margin; the issue's goal
-# (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
+# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-16 (IDSW 0, IDF1 0.962, HOTA 0.750, mIoU 0.840)
+# minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0)
 expect:
   detection.mIoU: {min: 0.81}
-  tracking.IDF1: {min: 0.85}
-  tracking.IDSW: {max: 2}
+  tracking.IDF1: {min: 0.93}
+  tracking.IDSW: {max: 0}

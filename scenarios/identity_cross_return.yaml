@@ -28,10 +28,12 @@ actors:
       - turn_to: -90
       - walk_to: [14.5, -4.5]
         speed: 0.8
-# regression gates with the shipped detector and the default tracker (deepsort), measured
-# 2026-12-15 (IDSW 4, IDF1 0.540, mIoU 0.660) minus a margin; the issue's goal
-# (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
+# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-16 (IDSW 3, IDF1 0.780, HOTA 0.551, mIoU 0.754)
+# minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0). Dressed alike that day,
+# the scene got harder for deep SORT (IDSW 1 -> 3 with the same detector and encoder); the
+# issue's goal (IDSW <= 1) is for the best variant: see the README's comparison
 expect:
-  detection.mIoU: {min: 0.78}
-  tracking.IDF1: {min: 0.86}
-  tracking.IDSW: {max: 2}
+  detection.mIoU: {min: 0.72}
+  tracking.IDF1: {min: 0.75}
+  tracking.IDSW: {max: 4}

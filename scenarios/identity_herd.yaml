@@ -23,10 +23,10 @@ actors:
     looks: {hide: [0.2, 0.2, 0.21], socks: true, horns: 0.85}
     script:
       - follow: {actor: 2, distance: 3.0, speed: 0.85}
-# regression gates with the shipped detector and the default tracker (deepsort), measured
-# 2026-12-15 (IDSW 7, IDF1 0.643, mIoU 0.759) minus a margin; the issue's goal
-# (IDSW <= 1 with the best variant) is not reached yet: see the README's comparison
+# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-16 (IDSW 0, IDF1 0.997, HOTA 0.859, mIoU 0.935)
+# minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0)
 expect:
   detection.mIoU: {min: 0.90}
-  tracking.IDF1: {min: 0.86}
-  tracking.IDSW: {max: 2}
+  tracking.IDF1: {min: 0.96}
+  tracking.IDSW: {max: 0}
