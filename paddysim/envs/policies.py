@@ -30,6 +30,7 @@ from paddysim.envs.geometry import FRONT, HALF_WIDTH, REAR
 from perception.errors import InputError
 
 LANE = HALF_WIDTH + 0.45 + 0.3  # m: half width + a farmer's radius + a margin
+BUFFALO_LANE = HALF_WIDTH + 1.3 + 0.2  # m: half width + a buffalo's radius + the safety radius
 
 
 class Policy:
@@ -77,10 +78,14 @@ class StopIfInPath(Policy):
     def reset(self) -> None:
         self._clear_for = np.inf
 
+    def lanes(self, o: np.ndarray) -> np.ndarray | float:
+        """The half width (m) of the lane that each row of ``o`` blocks."""
+        return self.lane
+
     def speed(self, obs) -> float:
         o = _present(obs)
         x, y = o[:, 3], o[:, 4]
-        blocked = np.any((np.abs(y) < self.lane) & (x > REAR - 0.6)
+        blocked = np.any((np.abs(y) < self.lanes(o)) & (x > REAR - 0.6)
                          & (x < FRONT + self.stop_distance))
         self._clear_for = 0.0 if blocked else self._clear_for + self.dt
         return self.cruise if self._clear_for >= self.resume_delay else 0.0
@@ -130,58 +135,110 @@ class SlowDownByTtc(Policy):
 class StopUntilClear(StopIfInPath):
     """``stop_if_in_path`` with a memory of the blind zone.
 
-    An obstacle last seen in the lane within ``near`` m of the machine's front, and not seen
-    in the next step, is taken to have entered the blind zone: a *ghost* is kept at its last
-    position, moving with its last absolute velocity (machine frame, the machine's own motion
-    taken out). The machine holds while a ghost lies in the lane between the machine's rear
-    and ``near`` m ahead of its front. A ghost ends when an observed obstacle is within
-    ``match_radius`` m of it (seen again: the ordinary rule takes over), when it has moved out
-    of that zone (seen leaving, by dead reckoning), or after ``max_hold`` s.
+    The policy keeps its own light tracks of what it sees: each step an observed obstacle is
+    matched to the nearest remembered one (within ``match_radius`` m of its predicted
+    position) and its absolute velocity (machine frame, m/s, the machine's own motion taken
+    out) is smoothed with time constant ``tau`` s — deep SORT's frame-to-frame velocities
+    are too noisy to dead-reckon with. Positions from a box cut by the image's bottom edge
+    (its bottom at ``bottom_edge`` of the height or lower) or with no box are not trusted:
+    they stick at the edge's ground distance while the object walks on.
+
+    The lane is class-aware: ``lane`` m for a person, ``buffalo_lane`` m for a water buffalo
+    (its body reaches ~1.3 m from its centre: the memoryless rule's farmer-sized lane lets
+    the machine drive into a buffalo standing beside it).
+
+    A remembered obstacle in the zone (its lane, from ``REAR - 0.6`` to ``near`` m ahead of
+    the front) that is not seen again, or is seen only through a cut box, becomes a *ghost*
+    at its last position moving with its smoothed velocity. The machine holds while a ghost
+    is in the zone and for ``margin`` s after it has left it by dead reckoning. A ghost ends
+    then, when a trusted observation lies within ``match_radius`` m of it (seen again: the
+    ordinary rule takes over), or after ``max_hold`` s, so the machine always drives on.
     """
 
     def __init__(self, env, stop_distance: float = 6.0, resume_delay: float = 1.0,
                  lane: float = LANE, near: float = 2.5, match_radius: float = 1.0,
-                 max_hold: float = 20.0) -> None:
+                 max_hold: float = 20.0, margin: float = 2.0, tau: float = 1.0,
+                 bottom_edge: float = 0.98, max_speed: float = 1.5,
+                 buffalo_lane: float = BUFFALO_LANE) -> None:
         super().__init__(env, stop_distance, resume_delay, lane)
+        self.buffalo_lane = buffalo_lane
         self.near, self.match_radius, self.max_hold = near, match_radius, max_hold
-        self._ghosts: list[list[float]] = []  # [x, y, vx, vy, age s], machine frame, m, m/s
-        self._last = np.zeros((0, 4))
+        self.margin, self.tau, self.bottom_edge = margin, tau, bottom_edge
+        self.max_speed = max_speed
+        # remembered: [x, y, vx, vy, lane] (m, m/s absolute, m),
+        # ghosts: [x, y, vx, vy, age s, out of the zone for s, lane m]
+        self._memory: list[list[float]] = []
+        self._ghosts: list[list[float]] = []
 
     def reset(self) -> None:
         super().reset()
-        self._ghosts = []
-        self._last = np.zeros((0, 4))
+        self._memory, self._ghosts = [], []
 
-    def _in_zone(self, x: float, y: float) -> bool:
-        return abs(y) < self.lane and REAR - 0.6 < x < FRONT + self.near
+    def lanes(self, o: np.ndarray) -> np.ndarray:
+        return np.where(o[:, 2] > 0.5, self.buffalo_lane, self.lane)
+
+    def _in_zone(self, x: float, y: float, lane: float) -> bool:
+        return abs(y) < lane and REAR - 0.6 < x < FRONT + self.near
 
     def ghosts(self) -> list[list[float]]:
-        """The ghosts held now: [x ahead, y left (m), vx, vy (m/s), age (s)]."""
+        """The ghosts held now: [x ahead, y left (m), vx, vy (m/s), age (s), out of the
+        zone for (s), lane half width (m)]."""
         return [g[:] for g in self._ghosts]
+
+    def _trusted(self, row: np.ndarray) -> bool:
+        box = row[7:11]
+        return bool(box[3] > box[1]) and float(box[3]) < self.bottom_edge
+
+    def _update_memory(self, o: np.ndarray, speed: float) -> list[list[float]]:
+        """Match this step's rows to the memory; returns the remembered obstacles that were
+        lost (not seen, or seen only through an untrusted box) this step."""
+        a = min(1.0, self.dt / self.tau)
+        predicted = [[m[0] + (m[2] - speed) * self.dt, m[1] + m[3] * self.dt, m[2], m[3],
+                      m[4]] for m in self._memory]
+        used: set[int] = set()
+        new_memory, lost = [], []
+        for row, lane in zip(o, self.lanes(o), strict=True):
+            x, y, vx, vy = (float(v) for v in row[3:7])
+            best, best_d = None, self.match_radius
+            for j, m in enumerate(predicted):
+                d = float(np.hypot(m[0] - x, m[1] - y))
+                if j not in used and d < best_d:
+                    best, best_d = j, d
+            if not self._trusted(row):
+                if best is not None:
+                    used.add(best)
+                    lost.append(predicted[best])
+                continue
+            if best is None:
+                new_memory.append([x, y, vx + speed, vy, float(lane)])
+                continue
+            used.add(best)
+            m = predicted[best]
+            new_memory.append([x, y, (1 - a) * m[2] + a * (vx + speed),
+                               (1 - a) * m[3] + a * vy, float(lane)])
+        lost += [m for j, m in enumerate(predicted) if j not in used]
+        self._memory = new_memory
+        return lost
 
     def speed(self, obs) -> float:
         o = _present(obs)
         speed = float(obs["machine"][0])
-        seen = o[:, 3:5]
-        # ghosts move with their own velocity; the machine's motion carries them back
-        for g in self._ghosts:
+        trusted = np.array([r[3:5] for r in o if self._trusted(r)]).reshape(-1, 2)
+        for g in self._ghosts:  # ghosts move with their own velocity
             g[0] += (g[2] - speed) * self.dt
             g[1] += g[3] * self.dt
             g[4] += self.dt
-        # an obstacle near the front, in the lane, not seen again this step → a ghost
-        for x, y, vx, vy in self._last:
-            if not self._in_zone(x, y):
-                continue
-            if len(seen) and np.min(np.hypot(seen[:, 0] - x, seen[:, 1] - y)) \
-                    < self.match_radius + 0.5:
-                continue
-            self._ghosts.append([x + vx * self.dt, y + vy * self.dt, vx + speed, vy, 0.0])
-        self._ghosts = [g for g in self._ghosts if self._in_zone(g[0], g[1])
+            g[5] = 0.0 if self._in_zone(g[0], g[1], g[6]) else g[5] + self.dt
+        for x, y, vx, vy, lane in self._update_memory(o, speed):
+            if self._in_zone(x, y, lane):
+                v = np.hypot(vx, vy)
+                k = min(1.0, self.max_speed / v) if v > 0 else 1.0
+                self._ghosts.append([x, y, vx * k, vy * k, 0.0, 0.0, lane])
+        self._ghosts = [g for g in self._ghosts if g[5] < self.margin
                         and g[4] < self.max_hold
-                        and not (len(seen) and np.min(np.hypot(seen[:, 0] - g[0],
-                                                               seen[:, 1] - g[1]))
+                        and not (len(trusted) and np.min(np.hypot(trusted[:, 0] - g[0],
+                                                                  trusted[:, 1] - g[1]))
                                  < self.match_radius)]
-        self._last = o[:, 3:7].copy()
         v = super().speed(obs)
         if self._ghosts:
             self._clear_for = 0.0

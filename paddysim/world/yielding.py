@@ -24,7 +24,10 @@ import math
 
 from paddysim.envs.geometry import FRONT, HALF_WIDTH, REAR
 
-MARGIN = 0.15  # m beyond the actor's bounding radius
+# m beyond the actor's bounding radius: wider than the env's collision safety radius
+# (0.2 m) with room for the bodies reaching past their bounding radius, so an actor that stops at the box's edge beside a machine driving past is a near
+# miss, not a collision the machine could not have avoided
+MARGIN = 0.4
 
 
 def keep_out(radius: float, margin: float = MARGIN) -> tuple[float, float, float]:
