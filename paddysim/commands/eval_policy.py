@@ -69,11 +69,12 @@ def main(args: argparse.Namespace) -> int:
     from paddysim.scenario import load_scenario
 
     if args.name.endswith(".zip"):
-        from paddysim.rl.saved import read_meta
+        from paddysim.rl.saved import env_overrides, read_meta
 
-        meta = read_meta(args.name)  # not a policy zip: a clear error before any episode
-        if meta.get("config", {}).get("action"):
-            args.settings = [f"action={meta['config']['action']}", *args.settings]
+        read_meta(args.name)  # not a policy zip: a clear error before any episode
+        trained = env_overrides(args.name)  # the spaces it was trained with
+        args.settings = [f"{k}={str(v).lower() if isinstance(v, bool) else v}"
+                         for k, v in trained.items()] + args.settings
     elif args.name not in policies.POLICIES:
         raise InputError(f"unknown policy {args.name!r}; the baselines are: "
                          f"{', '.join(policies.POLICIES)}")

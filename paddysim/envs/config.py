@@ -23,6 +23,7 @@ def default_config() -> dict:
         "action": "continuous",  # continuous: Box(speed, lateral offset); discrete: go/slow/stop
         "policy_frequency": None,  # Hz the agent acts at; None = the scenario's camera rate
         "max_obstacles": 4,  # K: obstacle rows in the feature observation
+        "memory": False,  # add the blind-zone memory to the observation (paddysim.envs.memory)
         "v_max": 1.2,  # m/s, top of the speed action
         "max_lateral_offset": 1.0,  # m, |lateral offset| the action may ask for
         "slow_fraction": 0.4,  # discrete "slow" = this share of the scenario's cruise speed
@@ -107,6 +108,8 @@ def check(cfg: dict) -> None:
                     for v in size)):
         raise InputError(f"PaddyAvoid config: image_size must be [W, H] integers in 32..4096, "
                          f"got {size!r}")
+    if not isinstance(cfg["memory"], bool):
+        raise InputError("PaddyAvoid config: memory must be true or false")
     if cfg["reflections"] is not None and not isinstance(cfg["reflections"], bool):
         raise InputError("PaddyAvoid config: reflections must be true, false or null")
     _number(cfg, "collision.safety_radius", 0.0, 5.0)

@@ -12,6 +12,7 @@ from gymnasium import spaces
 from paddysim import groundtruth
 from paddysim import pipeline as perception_pipeline
 from paddysim.envs import family
+from paddysim.envs import memory as blind_memory
 from paddysim.envs import observation as ob
 from paddysim.envs.config import merge
 from paddysim.envs.geometry import FRONT, REAR
@@ -157,6 +158,14 @@ class PaddyAvoidEnv(gym.Env):
             self.observation_space = ob.image_space(cam["width"], cam["height"])
         else:
             self.observation_space = ob.feature_space(k)
+        self._memory = None
+        if cfg["memory"]:
+            if self.obs_mode == "image":
+                raise InputError("PaddyAvoid config: memory needs a feature observation "
+                                 "(ground_truth, tracks or pem), not obs='image'")
+            self.observation_space = spaces.Dict({**self.observation_space.spaces,
+                                                  "memory": blind_memory.space()})
+            self._memory = blind_memory.BlindZoneMemory(self)
         self.world: World | None = None
         self.perception = None
         self._tracks = ob.TrackFeatures(k, self.dt)
@@ -190,6 +199,8 @@ class PaddyAvoidEnv(gym.Env):
             self._pem = PemTracks(self._pem_model, self.world.camera_cfg, self.dt,
                                   stream(world_seed, "pem"))
         self._tracks.reset()
+        if self._memory is not None:
+            self._memory.reset()
         if self._step_aside is not None:
             self._step_aside.reset()
         self.t = 0.0
@@ -285,8 +296,11 @@ class PaddyAvoidEnv(gym.Env):
         else:
             obstacles = self._truth_features(world, vel)
         progress = self._progress_m() / self.config["goal_distance"]
-        return {"obstacles": obstacles,
-                "machine": ob.machine_features(st.speed, status.cross_track, progress)}, extra
+        obs = {"obstacles": obstacles,
+               "machine": ob.machine_features(st.speed, status.cross_track, progress)}
+        if self._memory is not None:
+            obs["memory"] = self._memory.update(obs)
+        return obs, extra
 
     def _time_to_collision(self, d: np.ndarray) -> float:
         st = self.world.machine.state

@@ -78,6 +78,11 @@ class StopIfInPath(Policy):
     def reset(self) -> None:
         self._clear_for = np.inf
 
+    @property
+    def clear_for(self) -> float:
+        """Seconds since an obstacle last blocked the lane (inf: not yet this episode)."""
+        return self._clear_for
+
     def lanes(self, o: np.ndarray) -> np.ndarray | float:
         """The half width (m) of the lane that each row of ``o`` blocks."""
         return self.lane

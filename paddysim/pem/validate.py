@@ -33,9 +33,13 @@ def cell(policy: str, scenario: str, modes: list[str], episodes: int, first_seed
          config: dict, tolerance: float, progress: Callable[[], None] | None = None) -> dict:
     """One (policy, scenario) row: a summary per mode and the pem − tracks collision gap."""
     row: dict = {"policy": policy, "scenario": scenario}
+    config = {**config, "scenario": scenario}
+    if policy.endswith(".zip"):  # the env settings its spaces were trained with
+        from paddysim.rl.saved import env_overrides
+
+        config.update(env_overrides(policy))
     for mode in modes:
-        result = evaluate.evaluate_mode(policy, mode, episodes, first_seed,
-                                        {**config, "scenario": scenario}, progress)
+        result = evaluate.evaluate_mode(policy, mode, episodes, first_seed, config, progress)
         row[mode] = {k: result[k] for k in SUMMARY_KEYS} | {
             "per_episode": [{k: e[k] for k in ("seed", "collision", "reached_goal",
                                                "time_s", "min_distance_m")}

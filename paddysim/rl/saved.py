@@ -43,6 +43,15 @@ def read_meta(path: str | Path) -> dict:
     return meta
 
 
+ENV_KEYS = ("action", "memory")  # env settings a trained policy's spaces depend on
+
+
+def env_overrides(path: str | Path) -> dict:
+    """The env settings (``action``, ``memory``) the policy in ``path`` was trained with."""
+    config = read_meta(path).get("config", {})
+    return {k: config[k] for k in ENV_KEYS if k in config}
+
+
 class SavedPolicy(Policy):
     """A trained actor-critic acting deterministically on the env's observation."""
 

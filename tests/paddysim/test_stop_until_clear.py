@@ -82,3 +82,21 @@ def test_the_lane_is_wider_for_a_buffalo(env):
     assert sic.speed(beside) == pytest.approx(sic.cruise)
     suc.reset()
     assert suc.speed(_obs([(FRONT + 3.0, 2.0, 0.0)])) > 0.0  # a farmer there is clear
+
+
+def test_memory_observation_holds_the_ghost():
+    env = PaddyAvoidEnv(scenario="head_on_approach", obs="pem", memory=True)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs) and obs["memory"][0] == 0.0
+    suc = policies.make("stop_until_clear", env)
+    held = []
+    for _ in range(250):
+        obs, _, term, trunc, _ = env.step(suc(obs))
+        assert env.observation_space.contains(obs)
+        held.append(obs["memory"][0])
+        if term or trunc:
+            break
+    env.close()
+    assert max(held) == 1.0  # the farmer walked into the blind zone and was remembered
+    with pytest.raises(Exception, match="memory"):
+        PaddyAvoidEnv(scenario="head_on_approach", obs="image", memory=True)
