@@ -62,7 +62,8 @@ def tally(report: dict) -> dict:
 
 
 def markdown(report: dict) -> str:
-    """The rows as a Markdown table: per mode collision rate / finish rate / mean time."""
+    """The rows as a Markdown table: per mode collision rate / finish rate / mean time
+    ("not run" where a row lacks a mode, e.g. rows merged from several reports)."""
     modes = report["modes"]
     head = "| policy | scenario | " + " | ".join(
         f"{m} coll. / fin. / time s" for m in modes) + " | pem − tracks | agree |"
@@ -73,7 +74,8 @@ def markdown(report: dict) -> str:
 
     for r in report["rows"]:
         cells = [f"{fmt(r[m]['collision_rate'])} / {fmt(r[m]['finish_rate'])} / "
-                 f"{fmt(r[m]['mean_time_to_finish_s'], '{:.1f}')}" for m in modes]
+                 f"{fmt(r[m]['mean_time_to_finish_s'], '{:.1f}')}" if m in r else "not run"
+                 for m in modes]
         gap = "–" if r["collision_gap"] is None else f"{r['collision_gap']:+.2f}"
         agree = "–" if r["agree"] is None else ("yes" if r["agree"] else "**no**")
         lines.append(f"| {r['policy']} | {r['scenario']} | " + " | ".join(cells)
