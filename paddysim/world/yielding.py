@@ -25,8 +25,8 @@ import math
 from paddysim.envs.geometry import FRONT, HALF_WIDTH, REAR
 
 # m beyond the actor's bounding radius: wider than the env's collision safety radius
-# (0.2 m) with room for the bodies reaching past their bounding radius, so an actor that stops at the box's edge beside a machine driving past is a near
-# miss, not a collision the machine could not have avoided
+# (0.2 m), with room for bodies that reach past their bounding radius, so an actor that
+# stops at the box's edge beside a machine driving past is a near miss, not a collision
 MARGIN = 0.4
 
 
