@@ -1,7 +1,7 @@
 """A detector plug-in: ``make_detector(config) -> object with detect(image)``.
 
 ``config`` is the ``detector.*`` settings (``kind``, ``weights``, ``conf_threshold``,
-``nms_iou``, ``threads``, ``precision``, ``options``). ``detect`` takes an RGB uint8
+``nms_iou``, ``box_merge``, ``threads``, ``precision``, ``options``). ``detect`` takes an RGB uint8
 ``(H, W, 3)`` image and returns an ``(N, 6)`` float array ``x1, y1, x2, y2, score,
 class_id`` in pixels (class 0 person, 1 water_buffalo).
 """
@@ -15,12 +15,13 @@ class TallBoxDetector:
     """The project's YOLO, keeping only boxes at least ``min_height`` pixels tall."""
 
     def __init__(self, weights: str | None, conf_threshold: float, nms_iou: float,
-                 threads: int | None, min_height: float) -> None:
+                 threads: int | None, min_height: float, box_merge: float = 0.0) -> None:
         from perception import assets
         from perception.detector import Detector
 
         self.net = Detector.from_weights(weights or assets.DETECTOR_WEIGHTS, threads=threads,
-                                         conf_threshold=conf_threshold, nms_iou=nms_iou)
+                                         conf_threshold=conf_threshold, nms_iou=nms_iou,
+                                         box_merge=box_merge)
         self.min_height = float(min_height)
 
     def detect(self, image: np.ndarray) -> np.ndarray:
@@ -32,4 +33,5 @@ def make_detector(config: dict) -> TallBoxDetector:
     """The factory named on the command line (``python:paddy_plugins.detector:make_detector``)."""
     options = config.get("options") or {}
     return TallBoxDetector(config.get("weights"), config["conf_threshold"], config["nms_iou"],
-                           config.get("threads"), options.get("min_height", 0.0))
+                           config.get("threads"), options.get("min_height", 0.0),
+                           config.get("box_merge", 0.0))
