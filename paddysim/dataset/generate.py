@@ -34,7 +34,8 @@ _SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
 @dataclass(frozen=True)
 class Settings:
     """A dataset's settings: image count, seed, size (px), formats, crops on/off,
-    frames per episode and look-alike episodes on/off. Two runs with equal settings write identical files."""
+    frames per episode and look-alike episodes on/off. Two runs with equal settings
+    write identical files."""
 
     images: int
     seed: int = 0

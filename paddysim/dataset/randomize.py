@@ -82,16 +82,17 @@ def _rgb(v: np.ndarray) -> list[float]:
     return [round(float(c), 4) for c in np.clip(v, 0.0, 1.0)]
 
 
-def _distance(rng: np.random.Generator, key: str = "distance_m") -> float:
-    """3–40 m: half uniform, half log-uniform (more near, large boxes)."""
-    lo, hi = (LOOKALIKE_RANGES if key == "lookalike_distance_m" else RANGES)[key]  # type: ignore[misc]
+def _distance(rng: np.random.Generator, span: list[float] | None = None) -> float:
+    """``span`` (default RANGES' 3–40 m): half uniform, half log-uniform (more near,
+    large boxes)."""
+    lo, hi = span or RANGES["distance_m"]  # type: ignore[misc]
     if rng.random() < 0.5:
         return float(rng.uniform(lo, hi))
     return float(lo * (hi / lo) ** rng.random())
 
 
 def _place(rng: np.random.Generator, placed: list[tuple[float, float]], half_fov: float,
-           min_in_path: float, half_width: float, distance_key: str = "distance_m"
+           min_in_path: float, half_width: float, distance_span: list[float] | None = None
            ) -> tuple[float, float]:
     """(ahead of the camera, left) m for a new actor ``half_width`` m wide (about):
     behind an earlier one so that they overlap, across the frame edge, or anywhere."""
@@ -100,7 +101,7 @@ def _place(rng: np.random.Generator, placed: list[tuple[float, float]], half_fov
         d0, l0 = placed[int(rng.integers(len(placed)))]
         d = min(d0 + float(rng.uniform(0.6, 5.0)), 44.0)
         return d, l0 * d / d0 + float(rng.uniform(-0.8, 0.8))
-    d = _distance(rng, distance_key)
+    d = _distance(rng, distance_span)
     edge = float(np.tan(half_fov)) * d
     if r > 1.0 - RANGES["frame_edge_probability"]:  # type: ignore[operator]
         # the centre from one half width inside to 0.7 half widths outside the edge
@@ -156,7 +157,7 @@ def _sky(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
 
 LOOKALIKE_RANGES: dict[str, object] = {
     "actors_per_episode": [3, 5],
-    "lookalike_distance_m": [3.0, 20.0],  # nearer: crops large enough to tell apart
+    "distance_m": [3.0, 20.0],  # nearer: crops large enough to tell apart
     "farmer_build": [0.88, 1.12],
     "long_sleeves_probability": 0.5,
     "rolled_probability": 0.5,
@@ -202,8 +203,8 @@ def plan_episode(seed: int, index: int, frames: int, width: int, height: int,
                  lookalikes: bool = False) -> EpisodePlan:
     """Draw episode ``index`` of a dataset with ``seed``: ``frames`` frames of
     ``width`` x ``height`` px. With ``lookalikes`` the episode holds 3–5 actors and the
-    ones of a class look alike (:func:`_lookalike`; its own stream, so the rest of the
-    draws are those of the plain episode with as many actors)."""
+    ones of a class look alike (:func:`_lookalike`, from its own stream); they stand
+    nearer (LOOKALIKE_RANGES' distances), so crops are large enough to tell apart."""
     rng = stream(seed, f"episode-{index}")
     elev, azim = np.radians(_u(rng, "sun_elevation_deg")), np.radians(_u(rng, "sun_azimuth_deg"))
     sun = [float(np.cos(elev) * np.cos(azim)), float(np.cos(elev) * np.sin(azim)),
@@ -235,7 +236,7 @@ def plan_episode(seed: int, index: int, frames: int, width: int, height: int,
     for _ in range(n_actors):
         buffalo = bool(rng.random() < RANGES["buffalo_share"])  # type: ignore[operator]
         d, left = _place(rng, placed, half_fov, min_in_path, 0.9 if buffalo else 0.3,
-                         "lookalike_distance_m" if lookalikes else "distance_m")
+                         LOOKALIKE_RANGES["distance_m"] if lookalikes else None)  # type: ignore[arg-type]
         placed.append((d, left))
         actors.append(_actor(rng, buffalo, round(d + MOUNT_FORWARD, 3), round(left, 3)))
     raw = {

@@ -16,12 +16,11 @@ import statistics
 import time
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from perception.errors import InputError
 from perception.fileio import write_json_atomic
-from perception.tracking.encoder_train import IMAGE_SUFFIXES, load_crop_set
+from perception.tracking.encoder_train import CropIndex, index_crops, read_rgb
 from perception.tracking.reid_eval import reid_scores
 
 
@@ -44,20 +43,18 @@ def _boxes(folder: Path) -> dict[str, list[float]]:
     return out
 
 
-def read_crops(root: str | Path) -> tuple[list[np.ndarray], np.ndarray]:
-    """Crop images (RGB uint8, each its own size) in :func:`load_crop_set`'s order, and
-    ``(N, 4)`` object boxes in them."""
-    root = Path(root)
+def read_crops(index: CropIndex) -> tuple[list[np.ndarray], np.ndarray]:
+    """The index's crop images (RGB uint8, each its own size) and ``(N, 4)`` object boxes
+    in them (from each folder's ``boxes.txt``; the whole crop where it has none)."""
     images, boxes = [], []
-    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
-        known = _boxes(folder)
-        for f in sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES):
-            img = cv2.imread(str(f), cv2.IMREAD_COLOR)
-            if img is None:
-                raise InputError(f"{f}: not a readable image.")
-            images.append(cv2.cvtColor(img, cv2.COLOR_BGR2RGB))
-            h, w = img.shape[:2]
-            boxes.append(known.get(f.name, [0.0, 0.0, float(w), float(h)]))
+    known: dict[Path, dict[str, list[float]]] = {}
+    for f in index.files:
+        if f.parent not in known:
+            known[f.parent] = _boxes(f.parent)
+        img = read_rgb(f)
+        images.append(img)
+        h, w = img.shape[:2]
+        boxes.append(known[f.parent].get(f.name, [0.0, 0.0, float(w), float(h)]))
     return images, np.array(boxes, dtype=np.float64).reshape(-1, 4)
 
 
@@ -100,8 +97,8 @@ def evaluate_encoders(crops: str | Path, kinds: list[str], min_gap: int = 2,
     ``constant``, ``python:…``) on the crops folder."""
     from perception.build import build_encoder
 
-    data = load_crop_set(crops, (128, 64))
-    images, boxes = read_crops(crops)
+    data = index_crops(crops)
+    images, boxes = read_crops(data)
     rows = []
     for kind in kinds:
         name, _, weights = kind.partition(":") if kind.startswith("cnn:") else (kind, "", "")

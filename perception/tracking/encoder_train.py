@@ -49,11 +49,23 @@ class TrainConfig:
 
 
 @dataclass
+class CropIndex:
+    """The crop files of ``root/<identity>/*.jpg|png``, read once: ``files`` in order,
+    ``labels (N,)`` identity index, ``names`` identity folder names, ``groups (N,)`` scene
+    index (the folder name before its last ``-``), ``frames (N,)`` frame index (the file
+    stem when it is a number, else the file's rank in its folder)."""
+
+    files: list[Path]
+    labels: np.ndarray
+    names: list[str]
+    groups: np.ndarray
+    frames: np.ndarray
+
+
+@dataclass
 class CropSet:
-    """Identity crops: ``images (N, H, W, 3)`` uint8 RGB, ``labels (N,)`` identity index,
-    ``names`` identity folder names, ``groups (N,)`` scene index (the folder name before
-    its last ``-``), ``frames (N,)`` frame index (the file stem when it is a number, else
-    the file's rank in its folder)."""
+    """A :class:`CropIndex`'s crops read and resized: ``images (N, H, W, 3)`` uint8 RGB
+    and the index's ``labels``, ``names``, ``groups`` and ``frames``."""
 
     images: np.ndarray
     labels: np.ndarray
@@ -62,43 +74,50 @@ class CropSet:
     frames: np.ndarray
 
 
-def load_crop_set(root: str | Path, input_hw: tuple[int, int]) -> CropSet:
-    """Read ``root/<identity>/*.jpg|png`` (see :class:`CropSet`)."""
-    images, labels, names = load_crops(root, input_hw)
-    scene = {name: name.rsplit("-", 1)[0] for name in names}
-    scenes = {s: i for i, s in enumerate(sorted(set(scene.values())))}
-    frames = []
-    for name in names:
-        files = sorted(p for p in (Path(root) / name).iterdir()
-                       if p.suffix.lower() in IMAGE_SUFFIXES)
-        frames += [int(f.stem) if f.stem.isdigit() else k for k, f in enumerate(files)]
-    groups = np.array([scenes[scene[names[lab]]] for lab in labels.tolist()])
-    return CropSet(images, labels, names, groups, np.array(frames))
-
-
-def load_crops(
-    root: str | Path, input_hw: tuple[int, int]
-) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """Crops ``(N, H, W, 3)`` uint8 RGB resized to ``input_hw``, labels ``(N,)``, names."""
+def index_crops(root: str | Path) -> CropIndex:
+    """List ``root``'s identity folders and their images (see :class:`CropIndex`)."""
     root = Path(root)
     if not root.is_dir():
         raise InputError(f"{root}: no such crops folder (expected one sub-folder per identity).")
     names = sorted(p.name for p in root.iterdir() if p.is_dir())
     if len(names) < 3:
         raise InputError(f"{root}: found {len(names)} identity folders; need at least 3.")
-    h, w = input_hw
-    crops, labels = [], []
+    scenes = {s: i for i, s in enumerate(sorted({n.rsplit("-", 1)[0] for n in names}))}
+    files: list[Path] = []
+    labels, groups, frames = [], [], []
     for label, name in enumerate(names):
-        files = sorted(p for p in (root / name).iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
-        for f in files:
-            img = cv2.imread(str(f), cv2.IMREAD_COLOR)
-            if img is None:
-                raise InputError(f"{f}: not a readable image.")
-            crops.append(cv2.resize(cv2.cvtColor(img, cv2.COLOR_BGR2RGB), (w, h)))
-            labels.append(label)
-    if not crops:
+        own = sorted(p for p in (root / name).iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+        files += own
+        labels += [label] * len(own)
+        groups += [scenes[name.rsplit("-", 1)[0]]] * len(own)
+        frames += [int(f.stem) if f.stem.isdigit() else k for k, f in enumerate(own)]
+    if not files:
         raise InputError(f"{root}: no images ({', '.join(sorted(IMAGE_SUFFIXES))}) found.")
-    return np.stack(crops), np.array(labels), names
+    return CropIndex(files, np.array(labels), names, np.array(groups), np.array(frames))
+
+
+def read_rgb(path: Path) -> np.ndarray:
+    """One image file as RGB uint8 ``(H, W, 3)``; an unreadable file is an InputError."""
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise InputError(f"{path}: not a readable image.")
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+def load_crop_set(root: str | Path, input_hw: tuple[int, int]) -> CropSet:
+    """Read ``root/<identity>/*.jpg|png`` resized to ``input_hw`` (see :class:`CropSet`)."""
+    index = index_crops(root)
+    h, w = input_hw
+    images = np.stack([cv2.resize(read_rgb(f), (w, h)) for f in index.files])
+    return CropSet(images, index.labels, index.names, index.groups, index.frames)
+
+
+def load_crops(
+    root: str | Path, input_hw: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Crops ``(N, H, W, 3)`` uint8 RGB resized to ``input_hw``, labels ``(N,)``, names."""
+    data = load_crop_set(root, input_hw)
+    return data.images, data.labels, data.names
 
 
 def rank1(features: np.ndarray, labels: np.ndarray) -> float:
@@ -275,11 +294,10 @@ def train_to_folder(
     progress = not quiet and sys.stderr.isatty()
     enc, metrics = train(data.images, data.labels, config, progress=progress,
                          groups=data.groups, frames=data.frames)
-    names = data.names
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     enc.save(out / "encoder.pt")
     metrics["config"] = {**asdict(config), "input_hw": list(config.input_hw)}
-    metrics["identity_names"] = names
+    metrics["identity_names"] = data.names
     atomic_write_text(out / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     return metrics
