@@ -22,7 +22,7 @@ import copy
 from pathlib import Path
 
 from perception import assets
-from perception.detector.nms import BOX_MERGE
+from perception.detector.nms import BOX_MERGE, check_box_merge
 from perception.errors import InputError
 from perception.plugins import build_plugin, is_plugin, plugin_name
 from perception.stack import Describe, Detect, PerceptionStack
@@ -102,10 +102,7 @@ def detector_name(kind: str) -> str:
 
 
 def _box_merge(cfg: dict) -> float:
-    value = cfg.get("box_merge", BOX_MERGE)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < 1:
-        raise InputError(f"detector.box_merge = {value!r}: must be an IoU in [0, 1) (0 = off).")
-    return float(value)
+    return check_box_merge(cfg.get("box_merge", BOX_MERGE), "detector.box_merge")
 
 
 def build_detector(cfg: dict) -> Detect:

@@ -24,7 +24,7 @@ from perception import CLASS_NAMES
 from perception.detector.decode import decode
 from perception.detector.letterbox import letterbox, to_tensor_batch, unletterbox_boxes
 from perception.detector.model import YOLOv3
-from perception.detector.nms import batched_nms, merge_clusters
+from perception.detector.nms import batched_nms, check_box_merge, merge_clusters
 from perception.detector.weights import load_weights
 from perception.errors import InputError
 
@@ -88,9 +88,7 @@ class Detector:
         self.conf_threshold = float(conf_threshold)
         self.nms_iou = float(nms_iou)
         self.max_detections = int(max_detections)
-        if not 0.0 <= float(box_merge) < 1.0:
-            raise ValueError(f"box_merge must be in [0, 1), got {box_merge}")
-        self.box_merge = float(box_merge)
+        self.box_merge = check_box_merge(box_merge)
         # BN folding and bf16 work on a copy, so that the caller's model stays trainable
         if fuse or self.precision != "fp32":
             model = copy.deepcopy(model)

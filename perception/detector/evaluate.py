@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from perception.detector.datasets import load_sample, read_dataset
-from perception.detector.nms import BOX_MERGE
+from perception.detector.nms import BOX_MERGE, check_box_merge
 from perception.errors import InputError
 from perception.fileio import write_json_atomic
 from perception.metrics.detection import match_detections, per_height, summarise
@@ -117,8 +117,7 @@ def main(args: argparse.Namespace) -> int:
     from perception.detector.detector import check_precision
 
     precision = check_precision(args.precision, "--precision")
-    if not 0.0 <= args.box_merge < 1.0:
-        raise InputError(f"--box-merge {args.box_merge}: must be an IoU in [0, 1) (0 = off).")
+    check_box_merge(args.box_merge, "--box-merge")
     results = []
     for path in args.weights:
         det = Detector.from_weights(path, threads=args.threads, conf_threshold=args.conf_threshold,

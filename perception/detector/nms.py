@@ -9,9 +9,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from perception.errors import InputError
+
 # The IoU above which the closed loop and `perception evaluate` merge an NMS cluster
 # (merge_clusters); 0 turns merging off.
 BOX_MERGE = 0.6
+
+
+def check_box_merge(value: object, where: str = "box_merge") -> float:
+    """``value`` as a merge IoU in [0, 1) (0 = off); anything else is an InputError
+    naming ``where`` (the setting or flag it came from)."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value < 1:
+        raise InputError(f"{where} = {value!r}: must be an IoU in [0, 1) (0 = off).")
+    return float(value)
 
 
 def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:

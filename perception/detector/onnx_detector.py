@@ -23,6 +23,7 @@ import numpy as np
 
 from perception.detector.detector import postprocess
 from perception.detector.letterbox import letterbox, to_tensor_batch
+from perception.detector.nms import check_box_merge
 from perception.errors import InputError
 
 LAYOUT = ("input (B, 3, S, S) float32 RGB in [0, 1], letterboxed; output (B, N, 5 + C) rows "
@@ -45,7 +46,7 @@ class OnnxDetector:
                  nms_iou: float = 0.45, threads: int = 1, max_detections: int = 300,
                  box_merge: float = 0.0) -> None:
         self.path = Path(path)
-        self.box_merge = float(box_merge)
+        self.box_merge = check_box_merge(box_merge)
         self.conf_threshold, self.nms_iou = float(conf_threshold), float(nms_iou)
         self.max_detections = int(max_detections)
         self._session = _open(self.path, int(threads))
