@@ -24,6 +24,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true", help="go on from DIR's newest checkpoint")
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="env setting, e.g. action=discrete or perception.pem=FILE")
+    p.add_argument("--obs-scaling", choices=["bounds", "none"], default="bounds",
+                   help="bounds: each feature divided by its space's bound (into -1..1)")
+    p.add_argument("--envs-per-scenario", type=int, default=4,
+                   help="env copies per scenario stepping together (own seeds)")
+    p.add_argument("--no-reward-norm", action="store_true",
+                   help="train on the raw rewards (default: VecNormalize's scaled returns)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
 
@@ -42,6 +48,8 @@ def main(args: argparse.Namespace) -> int:
                          ) from None
     if args.steps < 1 or args.checkpoint_every < 1:
         raise InputError("--steps and --checkpoint-every must be 1 or more")
+    if not 1 <= args.envs_per_scenario <= 64:
+        raise InputError(f"--envs-per-scenario {args.envs_per_scenario}: give 1..64")
     scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
     if not scenarios:
         raise InputError("--scenarios: give at least one scenario")
@@ -70,7 +78,9 @@ def main(args: argparse.Namespace) -> int:
 
     summary = train(Path(args.out), scenarios, args.obs, args.steps, config, args.seed,
                     args.checkpoint_every, args.resume,
-                    progress=not args.quiet and sys.stderr.isatty())
+                    progress=not args.quiet and sys.stderr.isatty(),
+                    obs_scaling=args.obs_scaling, envs_per_scenario=args.envs_per_scenario,
+                    normalize_reward=not args.no_reward_norm)
     print(f"{summary['steps']} steps in {summary['wall_s']} s ({summary['steps_per_s']} "
           f"steps/s), {summary['episodes']} episodes; last 50: {summary['last_50_episodes']}")
     print(f"policy: {Path(args.out) / 'policy.zip'}  curve: "

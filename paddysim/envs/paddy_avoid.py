@@ -3,6 +3,7 @@ water buffaloes, seeing them through ground truth, deep SORT's tracks or the cam
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -263,14 +264,14 @@ class PaddyAvoidEnv(gym.Env):
     def _ahead_of_middle(self) -> np.ndarray:
         """Each actor's distance (m) ahead of the machine's middle, along its heading."""
         st = self.world.machine.state
-        c, s = np.cos(st.yaw), np.sin(st.yaw)
+        c, s = math.cos(st.yaw), math.sin(st.yaw)
         mid = (FRONT + REAR) / 2
         return np.array([c * (a.motion.x - st.x) + s * (a.motion.y - st.y) - mid
                          for a in self.world.actors])
 
     def _machine_velocity(self) -> np.ndarray:
         st = self.world.machine.state
-        return st.speed * np.array([np.cos(st.yaw), np.sin(st.yaw)])
+        return np.array([st.speed * math.cos(st.yaw), st.speed * math.sin(st.yaw)])
 
     # --- observation and info ---------------------------------------------------------
     def _observe(self, status) -> tuple[Any, dict]:
@@ -303,18 +304,23 @@ class PaddyAvoidEnv(gym.Env):
         return obs, extra
 
     def _time_to_collision(self, d: np.ndarray) -> float:
+        """Seconds until the nearest gap closes at the current closing speeds (inf when
+        nothing closes in; 0 on contact)."""
         st = self.world.machine.state
-        centre = st.xy + (FRONT + REAR) / 2 * np.array([np.cos(st.yaw), np.sin(st.yaw)])
-        vel = self._machine_velocity()
+        c, s = math.cos(st.yaw), math.sin(st.yaw)
+        mid = (FRONT + REAR) / 2
+        cx, cy = st.x + mid * c, st.y + mid * s
+        vx, vy = st.speed * c, st.speed * s
         best = float("inf")
-        for gap, actor in zip(d, self.world.actors, strict=True):
-            rel_p, rel_v = actor.motion.xy - centre, actor.motion.velocity - vel
-            dist = float(np.hypot(*rel_p))
-            closing = -float(rel_p @ rel_v) / max(dist, 1e-6)
+        for gap, actor in zip(d.tolist(), self.world.actors, strict=True):
+            m = actor.motion
+            px, py = m.x - cx, m.y - cy
+            closing = -(px * (float(m.velocity[0]) - vx) + py * (float(m.velocity[1]) - vy)) \
+                / max(math.hypot(px, py), 1e-6)
             if gap <= 0:
                 best = 0.0
             elif closing > 1e-6:
-                best = min(best, float(gap) / closing)
+                best = min(best, gap / closing)
         return best
 
     def _info(self, status, d: np.ndarray, collision: bool, extra: dict) -> dict:
@@ -325,7 +331,7 @@ class PaddyAvoidEnv(gym.Env):
                   "xy": (float(a.motion.x), float(a.motion.y)),
                   "velocity": (float(a.motion.velocity[0]), float(a.motion.velocity[1])),
                   "distance": float(dist), "visible_box": boxes.get(a.actor_id)}
-                 for a, dist in zip(world.actors, d, strict=True)]
+                 for a, dist in zip(world.actors, d.tolist(), strict=True)]
         return {
             "t": self.t,
             "progress_m": self._progress_m(),

@@ -32,7 +32,9 @@ def is_collision(distances: np.ndarray, ahead: np.ndarray, machine_speed: float,
     c = cfg["collision"]
     if machine_speed < c["min_speed"]:
         return False
-    return bool(np.any((np.asarray(distances) < c["safety_radius"]) & (np.asarray(ahead) > 0)))
+    radius = c["safety_radius"]
+    return any(d < radius and a > 0 for d, a in zip(np.asarray(distances).tolist(),
+                                                     np.asarray(ahead).tolist(), strict=True))
 
 
 def near_miss_weight(min_distance: float, cfg: dict) -> float:

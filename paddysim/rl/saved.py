@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from paddysim.envs.policies import Policy
+from paddysim.rl.scaling import SCALINGS, bound_factors, scale
 from perception.errors import InputError
 
 META = "paddysim.json"
@@ -77,8 +78,15 @@ class SavedPolicy(Policy):
                              f"({str(err).splitlines()[0]})") from None
         self.net.set_training_mode(False)
         self.meta = meta
+        scaling = meta.get("obs_scaling", "none")  # files from before scaling have none
+        if scaling not in SCALINGS:
+            raise InputError(f"{path}: {META} field obs_scaling {scaling!r} is not one of "
+                             f"{', '.join(SCALINGS)}")
+        self._factors = bound_factors(base.observation_space) if scaling == "bounds" else None
 
     def __call__(self, obs):
+        if self._factors is not None:
+            obs = scale(obs, self._factors)
         action, _ = self.net.predict(obs, deterministic=True)
         return np.asarray(action)
 

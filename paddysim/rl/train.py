@@ -22,13 +22,16 @@ from paddysim.fileio import write_json_atomic
 from paddysim.rl.saved import META
 
 NET_ARCH = [64, 64]
+N_STEPS = 1024  # agent steps per rollout, over all envs
 
 
-def _make_env(scenario: str, obs: str, config: dict, seed: int):
+def _make_env(scenario: str, obs: str, config: dict, obs_scaling: str):
     from paddysim.envs.paddy_avoid import PaddyAvoidEnv
+    from paddysim.rl.scaling import ScaledObservation
 
     def thunk():
-        return PaddyAvoidEnv(config={**config, "scenario": scenario, "obs": obs})
+        env = PaddyAvoidEnv(config={**config, "scenario": scenario, "obs": obs})
+        return ScaledObservation(env) if obs_scaling == "bounds" else env
     return thunk
 
 
@@ -70,25 +73,40 @@ def plot_curve(csv: Path, out: Path) -> None:
 
 
 def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, seed: int = 0,
-          checkpoint_every: int = 10_000, resume: bool = False, progress: bool = True) -> dict:
-    """Train (or go on training) PPO; returns the ``train.json`` summary."""
+          checkpoint_every: int = 10_000, resume: bool = False, progress: bool = True,
+          obs_scaling: str = "bounds", envs_per_scenario: int = 1,
+          normalize_reward: bool = True) -> dict:
+    """Train (or go on training) PPO; returns the ``train.json`` summary.
+
+    ``obs_scaling="bounds"`` divides each feature by its space's bound
+    (:mod:`paddysim.rl.scaling`; recorded in ``paddysim.json`` so evaluation scales the
+    same way). ``normalize_reward`` divides rewards by a running estimate of the return's
+    spread (stable-baselines3's ``VecNormalize``, training only: the -100 of a collision
+    beside +1 per metre otherwise swamps the value loss). ``envs_per_scenario`` copies of
+    each scenario's env step together (each with its own seed), so one rollout of
+    ``n_steps`` samples more episodes."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     torch.set_num_threads(1)
     out.mkdir(parents=True, exist_ok=True)
     ckpt = out / "checkpoints"
     ckpt.mkdir(exist_ok=True)
     csv = out / "episodes.csv"
-    venv = DummyVecEnv([_make_env(s, obs, config, seed) for s in scenarios])
+    names = [s for s in scenarios for _ in range(envs_per_scenario)]
+    venv = DummyVecEnv([_make_env(s, obs, config, obs_scaling) for s in names])
     venv.seed(seed)
+    if normalize_reward:
+        venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=0.99)
     meta = {"algo": "ppo", "net_arch": NET_ARCH, "obs": obs, "scenarios": scenarios,
-            "config": config, "seed": seed}
+            "config": config, "seed": seed, "obs_scaling": obs_scaling,
+            "envs_per_scenario": envs_per_scenario, "normalize_reward": normalize_reward}
     done_steps, prior_wall = 0, 0.0
     last = _latest(ckpt) if resume else None
-    model = PPO("MultiInputPolicy", venv, n_steps=1024, batch_size=256, gamma=0.99,
+    n_envs = len(names)
+    model = PPO("MultiInputPolicy", venv, n_steps=max(64, N_STEPS // n_envs), batch_size=256, gamma=0.99,
                 learning_rate=3e-4, ent_coef=0.005, seed=seed, device="cpu",
                 policy_kwargs={"net_arch": NET_ARCH}, verbose=0)
     if last is not None:
@@ -109,8 +127,8 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
     class Log(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.returns = np.zeros(len(scenarios))
-            self.lengths = np.zeros(len(scenarios), int)
+            self.returns = np.zeros(n_envs)
+            self.lengths = np.zeros(n_envs, int)
             self.bar = None
             self.next_ckpt = (done_steps // checkpoint_every + 1) * checkpoint_every
 
@@ -122,7 +140,9 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
                                 unit="step", desc="ppo")
 
         def _on_step(self) -> bool:
-            self.returns += self.locals["rewards"]
+            # the env's own rewards, not VecNormalize's scaled ones
+            self.returns += venv.get_original_reward() if normalize_reward \
+                else self.locals["rewards"]
             self.lengths += 1
             n = self.model.num_timesteps
             with csv.open("a") as fh:
@@ -134,7 +154,7 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
                                  f"{int(info.get('reached_goal', False))}\n")
                         self.returns[i], self.lengths[i] = 0.0, 0
             if self.bar is not None:
-                self.bar.update(len(scenarios))
+                self.bar.update(n_envs)
             if n >= self.next_ckpt:
                 path = ckpt / f"step_{n}.zip"
                 self.model.save(path)
@@ -159,7 +179,9 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
     plot_curve(csv, out / "learning_curve.png")
     rows = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
     tail = rows[-50:] if len(rows) else rows
-    summary = {"algo": "ppo", "obs": obs, "scenarios": scenarios, "steps": int(model.num_timesteps),
+    summary = {"algo": "ppo", "obs": obs, "scenarios": scenarios,
+               "obs_scaling": obs_scaling, "envs_per_scenario": envs_per_scenario,
+               "normalize_reward": normalize_reward, "steps": int(model.num_timesteps),
                "wall_s": round(wall, 1), "steps_per_s": round(model.num_timesteps / max(wall, 1e-9), 1),
                "episodes": int(len(rows)), "net_arch": NET_ARCH, "seed": seed,
                "last_50_episodes": {

@@ -68,12 +68,13 @@ class Actor:
             return farmer.pose_parts(self.looks, self.q)
         return buffalo.pose_parts(self.looks, self.q, self.phase)
 
-    def sync(self, frustum: Frustum | None = None) -> None:
+    def sync(self, frustum: Frustum | None = None, solid_only: bool = False) -> None:
         """Push the current pose to the PyBullet bodies (and their mirrors); parts outside
-        ``frustum``, when given, are parked (see ``KinematicBody.set_pose``)."""
+        ``frustum``, when given, are parked; ``solid_only`` places only the parts that
+        collide (see ``KinematicBody.set_pose``)."""
         pos, rot = self.part_poses()
         root = np.array([self.motion.x, self.motion.y, 0.0])
-        self.body.set_pose(root, rot_z(self.motion.heading), pos, rot, frustum)
+        self.body.set_pose(root, rot_z(self.motion.heading), pos, rot, frustum, solid_only)
 
 
 def make_actor(client: int, actor_id: int, kind: str, motion: Motion, rng: np.random.Generator,

@@ -113,6 +113,7 @@ class KinematicBody:
         # which bodies sit at HIDDEN_Z now (all do when created)
         self._parked = np.ones(len(self.uids), bool)
         self._mirror_parked = np.ones(len(self.mirror_uids), bool)
+        self._solid: np.ndarray | None = None
 
     def _create(self, part: Part, mirrored: bool) -> int:
         rgba = list(part.rgba)
@@ -144,12 +145,30 @@ class KinematicBody:
     def all_uids(self) -> list[int]:
         return self.uids + self.mirror_uids
 
+    def solid_parts(self) -> np.ndarray:
+        """Indices of the parts that have a collision shape."""
+        if self._solid is None:
+            self._solid = np.array([i for i, part in enumerate(self.parts) if part.collide],
+                                   int)
+        return self._solid
+
     def set_pose(self, root_pos: np.ndarray, root_rot: np.ndarray, local_pos: np.ndarray,
-                 local_rot: np.ndarray, frustum: Frustum | None = None) -> None:
+                 local_rot: np.ndarray, frustum: Frustum | None = None,
+                 solid_only: bool = False) -> None:
         """Place the parts: root frame (3,), (3, 3) in the world; parts (P, 3), (P, 3, 3)
-        in the root frame. With ``frustum``, parts and mirrors it cannot see are parked."""
+        in the root frame. With ``frustum``, parts and mirrors it cannot see are parked;
+        ``solid_only`` places just the parts with a collision shape (a collision query's
+        sync: mirrors and visual-only parts stay where they are)."""
         self.world_pos = root_pos + local_pos @ root_rot.T
         self.world_rot = root_rot @ local_rot
+        if solid_only:
+            solid = self.solid_parts()
+            quats = matrix_to_quaternion(self.world_rot[solid])
+            reset, kw = p.resetBasePositionAndOrientation, dict(physicsClientId=self.client)
+            for k, i in enumerate(solid.tolist()):
+                reset(self.uids[i], self.world_pos[i].tolist(), quats[k].tolist(), **kw)
+            self._parked[solid] = False
+            return
         quats = matrix_to_quaternion(self.world_rot)
         if frustum is None:
             show = np.ones(len(self.uids), bool)

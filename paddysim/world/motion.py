@@ -14,6 +14,7 @@ After the last step the actor holds its last posture.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -25,7 +26,7 @@ ACCEL = 1.5  # m/s^2
 
 def wrap(angle: float) -> float:
     """Angle wrapped to (-pi, pi]."""
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)
+    return float((angle + math.pi) % (2 * math.pi) - math.pi)
 
 
 @dataclass
@@ -60,31 +61,33 @@ class Motion:
         self._elapsed = 0.0
         self._wander_goal = self._wander_centre = None
 
-    def _walk_towards(self, goal: np.ndarray, speed: float, dt: float,
+    def _walk_towards(self, goal, speed: float, dt: float,
                       stop_radius: float = 0.05) -> bool:
-        """Move towards ``goal``; True when it is reached."""
-        d = goal - self.xy
-        dist = float(np.hypot(*d))
+        """Move towards ``goal`` (x, y); True when it is reached. Plain float arithmetic:
+        this runs for every walking actor at every world step."""
+        dx, dy = float(goal[0]) - self.x, float(goal[1]) - self.y
+        dist = math.hypot(dx, dy)
         if dist < stop_radius:
             self.speed = 0.0
             return True
-        want = np.arctan2(d[1], d[0])
-        dh = wrap(want - self.heading)
-        self.heading = wrap(self.heading + np.clip(dh, -TURN_RATE * dt, TURN_RATE * dt))
+        dh = wrap(math.atan2(dy, dx) - self.heading)
+        turn = TURN_RATE * dt
+        self.heading = wrap(self.heading + min(max(dh, -turn), turn))
         target = speed if abs(dh) < 1.2 else 0.2 * speed  # slow while turning sharply
-        self.speed += float(np.clip(target - self.speed, -ACCEL * dt, ACCEL * dt))
+        accel = ACCEL * dt
+        self.speed += min(max(target - self.speed, -accel), accel)
         step = min(self.speed * dt, dist)
-        self.x += step * np.cos(self.heading)
-        self.y += step * np.sin(self.heading)
+        self.x += step * math.cos(self.heading)
+        self.y += step * math.sin(self.heading)
         self.distance_walked += step
         self.posture = "walk"
         return False
 
     def step(self, dt: float, positions: Callable[[int], np.ndarray | None]) -> None:
         """Advance ``dt`` seconds; ``positions(actor_id)`` gives other actors' (x, y)."""
-        before = self.xy
+        x0, y0 = self.x, self.y
         self._run(dt, positions)
-        self.velocity = (self.xy - before) / dt
+        self.velocity = np.array([(self.x - x0) / dt, (self.y - y0) / dt])
 
     def _run(self, dt: float, positions: Callable[[int], np.ndarray | None]) -> None:
         if self.done:
@@ -95,7 +98,7 @@ class Motion:
         kind, *args = self.steps[self.step_index]
         self._elapsed += dt
         if kind == "walk_to":
-            if self._walk_towards(np.asarray(args[0], float), args[1], dt):
+            if self._walk_towards(args[0], args[1], dt):
                 self.posture = self.rest_posture
                 self._advance()
         elif kind == "hold":
@@ -106,7 +109,8 @@ class Motion:
             self.speed = 0.0
             self.posture = self.rest_posture
             dh = wrap(args[0] - self.heading)
-            self.heading = wrap(self.heading + np.clip(dh, -TURN_RATE * dt, TURN_RATE * dt))
+            turn = TURN_RATE * dt
+            self.heading = wrap(self.heading + min(max(dh, -turn), turn))
             if self._elapsed >= args[1] and abs(dh) < 1e-3:
                 self._advance()
         elif kind == "wander":

@@ -42,6 +42,11 @@ class Path:
         return cls(points, s, straight, s[np.asarray(pass_start_index, int)])
 
     @property
+    def arc_lengths(self) -> list[float]:
+        """``s`` as a Python list (for ``bisect``)."""
+        return self._s
+
+    @property
     def length(self) -> float:
         return self._s[-1]
 

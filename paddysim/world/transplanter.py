@@ -6,6 +6,7 @@ Machine frame: origin on the water surface under the rear axle centre, x forward
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,22 +91,23 @@ class Transplanter:
         self.est_yaw = self.state.yaw
 
     def step(self, dt: float, target_speed: float, steer_cmd: float) -> None:
-        st = self.state
+        st = self.state  # plain float arithmetic: this runs at every world step
         st.speed += (target_speed - st.speed) * min(1.0, dt / self.accel_tau)
-        d_steer = np.clip(steer_cmd - st.steer, -self.steer_rate * dt, self.steer_rate * dt)
-        st.steer += float(d_steer)
+        rate = self.steer_rate * dt
+        st.steer += min(max(steer_cmd - st.steer, -rate), rate)
         v = st.speed * (1.0 - self.slip_long)
-        self._slip_angle = 0.98 * self._slip_angle + self.slip_angle_sigma * np.sqrt(dt) * \
+        self._slip_angle = 0.98 * self._slip_angle + self.slip_angle_sigma * math.sqrt(dt) * \
             float(self.rng.normal())
         course = st.yaw + self._slip_angle
-        st.x += v * np.cos(course) * dt
-        st.y += v * np.sin(course) * dt
-        st.yaw += v / WHEELBASE * np.tan(st.steer) * dt
+        st.x += v * math.cos(course) * dt
+        st.y += v * math.sin(course) * dt
+        st.yaw += v / WHEELBASE * math.tan(st.steer) * dt
         self.t += dt
         # the controller's estimate: dead reckoning on the commanded (slip-free) motion
-        self.est_xy = self.est_xy + st.speed * dt * np.array([np.cos(self.est_yaw),
-                                                                np.sin(self.est_yaw)])
-        self.est_yaw += st.speed / WHEELBASE * np.tan(st.steer) * dt
+        ds = st.speed * dt
+        self.est_xy = np.array([self.est_xy[0] + ds * math.cos(self.est_yaw),
+                                self.est_xy[1] + ds * math.sin(self.est_yaw)])
+        self.est_yaw += st.speed / WHEELBASE * math.tan(st.steer) * dt
         fix = self.gps.update(self.t, st.xy, st.yaw)
         if fix is not None:
             self.est_xy, self.est_yaw = fix.xy.copy(), fix.heading

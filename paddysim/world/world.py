@@ -7,6 +7,8 @@ without a camera costs microseconds. All randomness comes from the scenario's se
 
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -176,7 +178,7 @@ class World:
 
     def status(self) -> MachineStatus:
         s, cross = self.path.project(self.machine.state.xy, self.follower.s)
-        i = int(np.clip(np.searchsorted(self.path.s, s), 0, len(self.path.s) - 1))
+        i = min(bisect.bisect_left(self.path.arc_lengths, s), len(self.path.s) - 1)
         return MachineStatus(s, cross, bool(self.path.straight[i]),
                              s >= self.path.length - 0.05)
 
@@ -233,27 +235,33 @@ class World:
     def min_distances(self, query_radius: float = 3.0) -> np.ndarray:
         """Closest distance (m) between the machine's body and each actor's body; actors
         farther than ``query_radius`` m beyond their bounding radius get a centre-based
-        estimate (no PyBullet query)."""
+        estimate (no PyBullet query).
+
+        Near ones are exact: PyBullet closest points over part pairs, taken in order of a
+        lower bound (part centres' distance minus both bounding radii, less a slack for
+        PyBullet's collision margin), stopping once the bound exceeds the best distance
+        found: the same minimum as querying every pair, for a few queries instead of
+        parts x parts."""
         st = self.machine.state
-        centre = st.xy + rot_z(st.yaw)[:2, :2] @ np.array([0.4, 0.0])
+        c, s = math.cos(st.yaw), math.sin(st.yaw)
+        cx, cy = st.x + 0.4 * c, st.y + 0.4 * s
         out = np.empty(len(self.actors))
-        synced = False
+        machine_synced = False
         for i, actor in enumerate(self.actors):
-            approx = float(np.hypot(*(actor.motion.xy - centre))) - 1.7 - actor.radius
+            m = actor.motion
+            approx = math.hypot(m.x - cx, m.y - cy) - 1.7 - actor.radius
             if approx > query_radius:
                 out[i] = approx
                 continue
-            if not synced:
-                self.sync()
-                synced = True
-            best = np.inf
-            for mu in self.machine_body.uids:
-                for au in actor.body.uids:
-                    pts = p.getClosestPoints(mu, au, query_radius + 1.0,
-                                             physicsClientId=self.session.client)
-                    for pt in pts:
-                        best = min(best, pt[8])
-            out[i] = max(best, 0.0) if np.isfinite(best) else approx
+            if not machine_synced:
+                self.machine_body.set_pose(np.array([st.x, st.y, 0.0]), st.rotation(),
+                                           self._machine_pos, self._machine_rot,
+                                           solid_only=True)
+                machine_synced = True
+            actor.sync(solid_only=True)
+            best = _closest(self.machine_body, actor.body, query_radius + 1.0,
+                            self.session.client)
+            out[i] = max(best, 0.0) if math.isfinite(best) else approx
         return out
 
     def close(self) -> None:
@@ -264,3 +272,28 @@ class World:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+#: m subtracted from the part-pair lower bound in :func:`_closest`: PyBullet's collision
+#: margin and the tessellation of the bounding radii's sample points.
+_BOUND_SLACK = 0.1
+
+
+def _closest(a, b, within: float, client: int) -> float:
+    """The smallest closest-point distance (m) between the colliding parts of two
+    :class:`KinematicBody` objects, or inf when none is within ``within`` m."""
+    pa, pb = a.solid_parts(), b.solid_parts()
+    if not len(pa) or not len(pb):
+        return math.inf
+    gap = np.linalg.norm(a.world_pos[pa][:, None, :] - b.world_pos[pb][None, :, :], axis=2)
+    bound = gap - a.part_radius[pa][:, None] - b.part_radius[pb][None, :] - _BOUND_SLACK
+    order = np.argsort(bound, axis=None, kind="stable")
+    flat = bound.ravel()
+    best, n_b = math.inf, len(pb)
+    for k in order.tolist():
+        if flat[k] > min(best, within):
+            break
+        ua, ub = a.uids[pa[k // n_b]], b.uids[pb[k % n_b]]
+        for pt in p.getClosestPoints(ua, ub, within, physicsClientId=client):
+            best = min(best, pt[8])
+    return best

@@ -105,6 +105,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--box-merge", type=float, default=BOX_MERGE, metavar="IOU",
                    help="kept boxes average their NMS cluster above this IoU; 0 = plain NMS "
                         f"(default {BOX_MERGE}, as in the closed loop)")
+    p.add_argument("--img-size", type=int, default=None,
+                   help="network input side in px, multiple of 32 (default: the weights' own)")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                    help="the network's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
@@ -118,10 +120,14 @@ def main(args: argparse.Namespace) -> int:
 
     precision = check_precision(args.precision, "--precision")
     check_box_merge(args.box_merge, "--box-merge")
+    if args.img_size is not None and (args.img_size < 64 or args.img_size % 32):
+        raise InputError(f"--img-size {args.img_size}: the network input side must be a "
+                         "multiple of 32, at least 64 px.")
     results = []
     for path in args.weights:
         det = Detector.from_weights(path, threads=args.threads, conf_threshold=args.conf_threshold,
-                                    precision=precision, box_merge=args.box_merge)
+                                    precision=precision, box_merge=args.box_merge,
+                                    input_size=args.img_size)
         results.append({"weights": path, **evaluate(det, args.data, args.max_images)})
     print(f"{'config':<20} {'mIoU':>6} {'matched':>8} {'AP50':>6} {'AP50 pers':>9} "
           f"{'AP50 buff':>9} {'FPS':>7}")

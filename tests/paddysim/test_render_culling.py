@@ -86,3 +86,42 @@ def test_shadow_switch_writes_nothing_into_a_file_without_the_flag(tmp_path):
     not_elf = tmp_path / "plugin.so"
     not_elf.write_bytes(b"not an ELF file at all")
     assert egl_shadow.set_shadow_pass(str(not_elf), False) is False
+
+
+def _every_pair(world, within: float) -> list[float]:
+    """The closest-point distance over every machine-part x actor-part pair (the query
+    min_distances prunes), with every body placed."""
+    import math
+
+    import pybullet as p
+
+    world.sync()
+    out = []
+    for actor in world.actors:
+        best = math.inf
+        for mu in world.machine_body.uids:
+            for au in actor.body.uids:
+                for pt in p.getClosestPoints(mu, au, within,
+                                             physicsClientId=world.session.client):
+                    best = min(best, pt[8])
+        out.append(best)
+    return out
+
+
+def test_pruned_closest_points_equal_the_every_pair_query(make_scenario):
+    # a farmer walking past the machine's side and a buffalo standing ahead of its front:
+    # both come within the query radius, at changing part-to-part distances
+    scenario = make_scenario({**DRIVING, "actors": [
+        {**farmer(3.0, 1.6), "script": [{"walk_to": [-2.0, 1.4], "speed": 0.8}]},
+        {"kind": "buffalo", "start": [4.5, -0.3], "heading": 90}]})
+    compared = 0
+    with World(scenario) as world:
+        for _ in range(120):
+            world.step()
+            got = world.min_distances(query_radius=3.0)
+            want = _every_pair(world, 4.0)
+            for g, w in zip(got, want, strict=True):
+                if w < 3.0:  # within the exact range (beyond it: the centre estimate)
+                    assert g == pytest.approx(max(w, 0.0), abs=1e-9)
+                    compared += 1
+    assert compared > 100

@@ -1,0 +1,48 @@
+"""Observation scaling for learned policies: each feature divided by its space's bound.
+
+The feature observation mixes metres (up to 100), m/s (up to 20), seconds (up to 30) and
+0/1 flags. A network sees them on one scale when each is divided by the larger of its
+space's |low| and |high| (``bounds`` scaling): every feature then lies in -1..1. The
+factors come from the env's observation space alone, so training and evaluation compute
+the same ones, and nothing beside the weights has to be saved.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+SCALINGS = ("none", "bounds")
+
+
+def bound_factors(space: spaces.Dict) -> dict[str, np.ndarray]:
+    """Per key, the float32 factors (same shape as the key's Box) that map it into -1..1."""
+    out = {}
+    for key, box in space.spaces.items():
+        bound = np.maximum(np.abs(box.low), np.abs(box.high)).astype(np.float32)
+        out[key] = np.where(bound > 0, 1.0 / np.where(bound > 0, bound, 1.0), 1.0
+                            ).astype(np.float32)
+    return out
+
+
+def scale(obs: dict, factors: dict[str, np.ndarray]) -> dict:
+    """``obs`` with each key multiplied by its factors (float32)."""
+    return {k: (np.asarray(v, np.float32) * factors[k]).astype(np.float32)
+            for k, v in obs.items()}
+
+
+class ScaledObservation(gym.ObservationWrapper):
+    """An env whose feature observations are bound-scaled (see the module docstring)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        space = env.observation_space
+        if not isinstance(space, spaces.Dict):
+            raise ValueError("bounds scaling needs a feature (Dict) observation")
+        self.factors = bound_factors(space)
+        self.observation_space = spaces.Dict({
+            k: spaces.Box(-1.0, 1.0, box.shape, np.float32) for k, box in space.spaces.items()})
+
+    def observation(self, observation: dict) -> dict:
+        return scale(observation, self.factors)
