@@ -30,6 +30,10 @@ class RtkGps:
     _next_t: float = 0.0
     last: GpsFix | None = None
 
+    def due(self, t: float) -> bool:
+        """Whether a fix is due at time ``t`` (s): ``update`` draws noise only then."""
+        return t + 1e-9 >= self._next_t
+
     def update(self, t: float, true_xy: np.ndarray, true_heading: float) -> GpsFix | None:
         """A new fix when one is due at time ``t`` (s), else None."""
         if t + 1e-9 < self._next_t:

@@ -96,7 +96,10 @@ class Path:
         last = len(self._s) - 2
         j = min(max(bisect.bisect_right(self._s, s_hint) - 1, 0), last)
         d2, t = self._segment(j, px, py)
+        start = j
         for step in (1, -1):
+            if step == -1 and j != start:
+                break  # the descent went forward: the segment behind is the farther one
             while 0 <= j + step <= last:
                 d2n, tn = self._segment(j + step, px, py)
                 if d2n >= d2:

@@ -108,6 +108,8 @@ class Transplanter:
         self.est_xy = np.array([self.est_xy[0] + ds * math.cos(self.est_yaw),
                                 self.est_xy[1] + ds * math.sin(self.est_yaw)])
         self.est_yaw += st.speed / WHEELBASE * math.tan(st.steer) * dt
+        if not self.gps.due(self.t):
+            return
         fix = self.gps.update(self.t, st.xy, st.yaw)
         if fix is not None:
             self.est_xy, self.est_yaw = fix.xy.copy(), fix.heading
