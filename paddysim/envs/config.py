@@ -41,6 +41,10 @@ def default_config() -> dict:
             "near_miss": -1.0,  # per second, times (1 - d / near_miss_distance) when closer
             "near_miss_distance": 1.0,  # m between bodies
             "off_path": -0.1,  # per second per metre of cross-track error
+            # shaping for training (0 = off): per second while the machine moves, times
+            # (1 - ttc / ttc_horizon) when the time to collision is under the horizon
+            "ttc": 0.0,
+            "ttc_horizon": 3.0,  # s
         },
         "randomize": {
             "enabled": True,  # jitter the scenario's actors per episode seed
@@ -114,8 +118,9 @@ def check(cfg: dict) -> None:
         raise InputError("PaddyAvoid config: reflections must be true, false or null")
     _number(cfg, "collision.safety_radius", 0.0, 5.0)
     _number(cfg, "collision.min_speed", 0.0, 3.0)
-    for key in ("progress", "collision", "near_miss", "off_path"):
+    for key in ("progress", "collision", "near_miss", "off_path", "ttc"):
         _number(cfg, f"reward.{key}")
+    _number(cfg, "reward.ttc_horizon", 0.0, 60.0)
     _number(cfg, "reward.near_miss_distance", 0.0, 20.0)
     if not isinstance(cfg["randomize"]["enabled"], bool):
         raise InputError("PaddyAvoid config: randomize.enabled must be true or false")

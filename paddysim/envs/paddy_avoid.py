@@ -78,7 +78,9 @@ class PaddyAvoidEnv(gym.Env):
 
     Per step: ``progress`` x metres gained along the path; ``near_miss`` x (1 - d /
     ``near_miss_distance``) per second while the bodies are closer than that;
-    ``off_path`` x |cross-track error| per second; ``collision`` once on a collision
+    ``off_path`` x |cross-track error| per second; ``ttc`` x (1 - time to collision /
+    ``ttc_horizon``) per second while the machine moves and something closes in within the
+    horizon (training shaping, 0 by default); ``collision`` once on a collision
     (bodies closer than ``collision.safety_radius``, PyBullet closest points, while the
     machine drives towards the actor at ``collision.min_speed`` or more: a farmer who
     walks into a machine standing still is no collision). No living cost and no bonus for
@@ -233,9 +235,10 @@ class PaddyAvoidEnv(gym.Env):
         terminated = collision or reached
         truncated = not terminated and self.t >= self.config["time_limit"] - 1e-9
         obs, extra = self._observe(status)
-        r, parts = reward(StepOutcome(gained, d_min, status.cross_track, collision, self.dt),
-                          self.config)
         info = self._info(status, d, collision, extra)
+        moving = world.machine.state.speed >= self.config["collision"]["min_speed"]
+        r, parts = reward(StepOutcome(gained, d_min, status.cross_track, collision, self.dt,
+                                      info["time_to_collision"], moving), self.config)
         info["reached_goal"] = bool(reached and not collision)
         info["reward_parts"] = parts
         return obs, r, terminated, truncated, info
@@ -345,7 +348,7 @@ class PaddyAvoidEnv(gym.Env):
             "tracks": extra["tracks"],
             "ground_truth": truth,
             "reward_parts": {"progress": 0.0, "near_miss": 0.0, "off_path": 0.0,
-                             "collision": 0.0},
+                             "collision": 0.0, "ttc": 0.0},
         }
 
     # --- rendering ----------------------------------------------------------------------

@@ -179,3 +179,37 @@ def test_eval_policy_command(tmp_path, capsys):
 def test_eval_policy_bad_input_exits_2(argv, capsys):
     assert cli_main(argv) == 2
     assert "error" in capsys.readouterr().err
+
+
+def test_ttc_shaping_is_off_by_default_and_hand_computable():
+    from paddysim.envs.config import merge
+    from paddysim.envs.reward import StepOutcome, reward
+
+    cfg = merge(None)
+    step = StepOutcome(progress=0.07, min_distance=2.0, cross_track=0.0, collision=False,
+                       dt=0.1, time_to_collision=1.5, moving=True)
+    r, parts = reward(step, cfg)
+    assert parts["ttc"] == 0.0 and r == pytest.approx(0.07)
+    cfg = merge({"reward": {"ttc": -2.0, "ttc_horizon": 3.0}})
+    r, parts = reward(step, cfg)
+    assert parts["ttc"] == pytest.approx(-2.0 * (1 - 1.5 / 3.0) * 0.1)  # -0.1
+    assert r == pytest.approx(0.07 - 0.1)
+    standing = StepOutcome(0.0, 2.0, 0.0, False, 0.1, 0.5, moving=False)
+    assert reward(standing, cfg)[1]["ttc"] == 0.0  # a machine standing still is not warned
+    far = StepOutcome(0.07, 2.0, 0.0, False, 0.1, 4.0, moving=True)
+    assert reward(far, cfg)[1]["ttc"] == 0.0  # beyond the horizon
+
+
+def test_ttc_shaping_warns_before_the_collision():
+    env = PaddyAvoidEnv(scenario="head_on_approach", obs="ground_truth",
+                        reward={"ttc": -2.0})
+    env.reset(seed=0)
+    warned, collided = 0.0, False
+    for _ in range(900):
+        _, _, term, trunc, info = env.step(np.array([env.cruise_speed, 0.0], np.float32))
+        warned += info["reward_parts"]["ttc"]
+        if term or trunc:
+            collided = info["collision"]
+            break
+    env.close()
+    assert collided and warned < -0.5  # the penalty came before the collision's -100
