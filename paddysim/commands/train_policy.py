@@ -30,6 +30,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="env copies per scenario stepping together (own seeds)")
     p.add_argument("--no-reward-norm", action="store_true",
                    help="train on the raw rewards (default: VecNormalize's scaled returns)")
+    p.add_argument("--init-from", default=None, metavar="BASELINE",
+                   help="clone this baseline (e.g. stop_until_clear) before PPO: actor and "
+                        "critic fitted to its episodes (rewards then stay unnormalised)")
+    p.add_argument("--init-steps", type=int, default=20_000,
+                   help="agent steps of the baseline to clone (with --init-from)")
+    p.add_argument("--lr", type=float, default=3e-4, help="PPO's Adam learning rate")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
 
@@ -48,6 +54,16 @@ def main(args: argparse.Namespace) -> int:
                          ) from None
     if args.steps < 1 or args.checkpoint_every < 1:
         raise InputError("--steps and --checkpoint-every must be 1 or more")
+    if args.init_from is not None:
+        from paddysim.envs.policies import POLICIES
+
+        if args.init_from not in POLICIES:
+            raise InputError(f"--init-from {args.init_from!r}: choose a baseline: "
+                             f"{', '.join(POLICIES)}")
+        if args.init_steps < 100:
+            raise InputError(f"--init-steps {args.init_steps}: give 100 or more")
+    if not 0 < args.lr < 1:
+        raise InputError(f"--lr {args.lr}: give a learning rate in 0..1")
     if not 1 <= args.envs_per_scenario <= 64:
         raise InputError(f"--envs-per-scenario {args.envs_per_scenario}: give 1..64")
     scenarios = [s.strip() for s in args.scenarios.split(",") if s.strip()]
@@ -80,7 +96,8 @@ def main(args: argparse.Namespace) -> int:
                     args.checkpoint_every, args.resume,
                     progress=not args.quiet and sys.stderr.isatty(),
                     obs_scaling=args.obs_scaling, envs_per_scenario=args.envs_per_scenario,
-                    normalize_reward=not args.no_reward_norm)
+                    normalize_reward=not args.no_reward_norm, init_from=args.init_from,
+                    init_steps=args.init_steps, learning_rate=args.lr)
     print(f"{summary['steps']} steps in {summary['wall_s']} s ({summary['steps_per_s']} "
           f"steps/s), {summary['episodes']} episodes; last 50: {summary['last_50_episodes']}")
     print(f"policy: {Path(args.out) / 'policy.zip'}  curve: "

@@ -40,6 +40,12 @@ def _latest(folder: Path) -> Path | None:
     return found[-1] if found else None
 
 
+def _read_init(out: Path) -> dict | None:
+    """The behaviour-cloning record of a run being resumed (``init.json``), if any."""
+    path = out / "init.json"
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
 def add_meta(path: Path, meta: dict) -> None:
     with zipfile.ZipFile(path, "a") as z:
         if META not in z.namelist():
@@ -75,7 +81,8 @@ def plot_curve(csv: Path, out: Path) -> None:
 def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, seed: int = 0,
           checkpoint_every: int = 10_000, resume: bool = False, progress: bool = True,
           obs_scaling: str = "bounds", envs_per_scenario: int = 1,
-          normalize_reward: bool = True) -> dict:
+          normalize_reward: bool = True, init_from: str | None = None,
+          init_steps: int = 20_000, learning_rate: float = 3e-4) -> dict:
     """Train (or go on training) PPO; returns the ``train.json`` summary.
 
     ``obs_scaling="bounds"`` divides each feature by its space's bound
@@ -84,7 +91,9 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
     spread (stable-baselines3's ``VecNormalize``, training only: the -100 of a collision
     beside +1 per metre otherwise swamps the value loss). ``envs_per_scenario`` copies of
     each scenario's env step together (each with its own seed), so one rollout of
-    ``n_steps`` samples more episodes."""
+    ``n_steps`` samples more episodes. ``init_from`` (a baseline name) clones that
+    baseline for ``init_steps`` agent steps before PPO starts (:mod:`paddysim.rl.bc`); its
+    critic then learns raw returns, so rewards are not normalised in such a run."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
@@ -95,6 +104,8 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
     ckpt = out / "checkpoints"
     ckpt.mkdir(exist_ok=True)
     csv = out / "episodes.csv"
+    if init_from is not None:
+        normalize_reward = False
     names = [s for s in scenarios for _ in range(envs_per_scenario)]
     venv = DummyVecEnv([_make_env(s, obs, config, obs_scaling) for s in names])
     venv.seed(seed)
@@ -102,12 +113,13 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
         venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=0.99)
     meta = {"algo": "ppo", "net_arch": NET_ARCH, "obs": obs, "scenarios": scenarios,
             "config": config, "seed": seed, "obs_scaling": obs_scaling,
-            "envs_per_scenario": envs_per_scenario, "normalize_reward": normalize_reward}
+            "envs_per_scenario": envs_per_scenario, "normalize_reward": normalize_reward,
+            "learning_rate": learning_rate}
     done_steps, prior_wall = 0, 0.0
     last = _latest(ckpt) if resume else None
     n_envs = len(names)
     model = PPO("MultiInputPolicy", venv, n_steps=max(64, N_STEPS // n_envs), batch_size=256, gamma=0.99,
-                learning_rate=3e-4, ent_coef=0.005, seed=seed, device="cpu",
+                learning_rate=learning_rate, ent_coef=0.005, seed=seed, device="cpu",
                 policy_kwargs={"net_arch": NET_ARCH}, verbose=0)
     if last is not None:
         with zipfile.ZipFile(last) as z:
@@ -119,8 +131,30 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
         summary = out / "train.json"
         if summary.is_file():
             prior_wall = float(json.loads(summary.read_text()).get("wall_s", 0.0))
-    elif csv.exists():
-        csv.unlink()
+    else:
+        if csv.exists():
+            csv.unlink()
+        if init_from is not None:
+            from paddysim.rl.bc import collect, pretrain
+
+            t_bc = time.perf_counter()
+            per = max(1, init_steps // len(scenarios))
+            clone = [collect(_make_env(s, obs, config, "none"), init_from, per,
+                             seed * 100_000 + 50_000 + 10_000 * i, obs_scaling)
+                     for i, s in enumerate(scenarios)]
+            data = {"obs": {k: np.concatenate([c["obs"][k] for c in clone])
+                            for k in clone[0]["obs"]},
+                    "actions": np.concatenate([c["actions"] for c in clone]),
+                    "returns": np.concatenate([c["returns"] for c in clone])}
+            fit = pretrain(model.policy, data, seed=seed)
+            meta["init"] = {"from": init_from, "steps": int(len(data["actions"])),
+                            "episodes": sum(c["episodes"] for c in clone),
+                            "teacher_collision_rate": round(float(np.mean(
+                                [c["collision_rate"] for c in clone])), 4),
+                            "teacher_finish_rate": round(float(np.mean(
+                                [c["finish_rate"] for c in clone])), 4),
+                            **fit, "wall_s": round(time.perf_counter() - t_bc, 1)}
+            write_json_atomic(out / "init.json", meta["init"])
     if not csv.exists():
         csv.write_text("step,return,length,collision,reached_goal\n")
 
@@ -181,7 +215,9 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
     tail = rows[-50:] if len(rows) else rows
     summary = {"algo": "ppo", "obs": obs, "scenarios": scenarios,
                "obs_scaling": obs_scaling, "envs_per_scenario": envs_per_scenario,
-               "normalize_reward": normalize_reward, "steps": int(model.num_timesteps),
+               "normalize_reward": normalize_reward, "learning_rate": learning_rate,
+               "init": meta.get("init") or _read_init(out),
+               "steps": int(model.num_timesteps),
                "wall_s": round(wall, 1), "steps_per_s": round(model.num_timesteps / max(wall, 1e-9), 1),
                "episodes": int(len(rows)), "net_arch": NET_ARCH, "seed": seed,
                "last_50_episodes": {

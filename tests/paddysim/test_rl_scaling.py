@@ -92,3 +92,57 @@ def test_unknown_scaling_in_a_policy_file_is_an_error_naming_the_field(tmp_path)
     with pytest.raises(InputError, match="obs_scaling 'zscore'"):
         SavedPolicy(env, tmp_path / "bad.zip")
     env.close()
+
+
+def test_cloning_data_is_the_baselines_episodes_with_discounted_returns():
+    from paddysim.envs import policies
+    from paddysim.rl.bc import collect
+
+    def make_env():
+        return PaddyAvoidEnv(scenario="head_on_approach", obs="ground_truth",
+                             action="discrete", memory=True)
+
+    data = collect(make_env, "stop_if_in_path", 200, seed=3, obs_scaling="bounds")
+    n = len(data["actions"])
+    assert n >= 200 and data["episodes"] >= 1
+    assert all(v.shape[0] == n for v in data["obs"].values())
+    assert data["obs"]["obstacles"].shape[1:] == (4, 11)
+    assert np.abs(data["obs"]["obstacles"]).max() <= 1.0  # the student's scaled view
+    # the first episode replayed: the same actions, and returns that discount its rewards
+    env = make_env()
+    teacher = policies.make("stop_if_in_path", env)
+    obs, _ = env.reset(seed=3)
+    teacher.reset()
+    rewards, acts = [], []
+    while True:
+        a = int(np.asarray(teacher(obs)).item())
+        acts.append(a)
+        obs, r, term, trunc, _ = env.step(a)
+        rewards.append(r)
+        if term or trunc:
+            break
+    env.close()
+    k = len(rewards)
+    assert data["actions"][:k].tolist() == acts
+    assert data["returns"][k - 1] == pytest.approx(rewards[-1], rel=1e-5)
+    assert data["returns"][k - 2] == pytest.approx(rewards[-2] + 0.99 * rewards[-1], rel=1e-5)
+    assert set(acts) >= {0, 2}  # it drove and it stopped for the farmer
+
+
+@needs_sb3
+def test_pretrained_actor_copies_the_baseline():
+    from stable_baselines3.common.policies import MultiInputActorCriticPolicy
+
+    from paddysim.rl.bc import collect, pretrain
+
+    def make_env():
+        return PaddyAvoidEnv(scenario="head_on_approach", obs="ground_truth",
+                             action="discrete", memory=True)
+
+    data = collect(make_env, "stop_if_in_path", 600, seed=0, obs_scaling="bounds")
+    env = make_env()
+    net = MultiInputActorCriticPolicy(env.observation_space, env.action_space, lambda _: 0.0,
+                                      net_arch=[64, 64])
+    fit = pretrain(net, data, epochs=30)
+    env.close()
+    assert fit["accuracy"] >= 0.95 and fit["samples"] == len(data["actions"])
