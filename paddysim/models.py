@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from paddysim.encoder_card import write_encoder_card
-from paddysim.sim_card import write_sim_card
+from paddysim.sim_card import write_sim2_card, write_sim_card
 
 BIN = Path(sys.executable).parent
 TRAIN_IMAGES, HELDOUT_IMAGES = 2400, 400
@@ -384,6 +384,10 @@ def main(argv: list[str] | None = None) -> int:
             _card_detector(name, data, out, log)
     if (data / "yolov3-paddy-lite-sim" / "summary.json").exists() and "paddy-lite-sim" in log:
         write_sim_card(data, out, log, SIM_IMAGES)
+    if (data / "yolov3-paddy-lite-sim2" / "summary.json").exists() and "paddy-lite-sim2" in log:
+        notes = data / "sim2-card-notes.md"  # the closed-loop figures measured beside it
+        write_sim2_card(data, out, log, SIM2_IMAGES,
+                        notes.read_text() if notes.exists() else "")
     if (data / "encoder-lookalike" / "metrics.json").exists() and "encoder-lookalike" in log:
         write_encoder_card(data, out, log)
     elif (data / "encoder" / "metrics.json").exists():

@@ -85,3 +85,55 @@ def write_sim_card(data: Path, out: Path, log: dict, pool_images: int) -> None:
         lines += [notes.read_text().strip(), ""]
     lines += ["## Earlier stages (the weights this one was fine-tuned from)", "", earlier]
     (out / "yolov3-paddy-lite.md").write_text("\n".join(lines))
+
+
+SIM2_TITLE = "# Model card: `yolov3-paddy-lite.pt` (second sim-recipe stage)"
+SIM2_EARLIER = "## The first sim-recipe stage (the weights this one continues)\n\n"
+
+
+def write_sim2_card(data: Path, out: Path, log: dict, pool_images: int,
+                    closed_loop: str = "") -> None:
+    """The card of the second ``--recipe sim`` stage: its run and held-out figures against
+    the first stage's, ``closed_loop`` (Markdown measured beside the chain), then the first
+    stage's card. Copies the weights and loss curve into ``out``."""
+    train_dir = data / "yolov3-paddy-lite-sim2"
+    summary = json.loads((train_dir / "summary.json").read_text())
+    text = (out / "yolov3-paddy-lite.md").read_text()
+    earlier = text.split(SIM2_EARLIER, 1)[1] if SIM2_EARLIER in text else \
+        text.split("\n", 2)[2]
+    shutil.copyfile(train_dir / "best.pt", out / "yolov3-paddy-lite.pt")
+    shutil.copyfile(train_dir / "loss.png", out / "yolov3-paddy-lite-loss.png")
+    with open(train_dir / "history.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    minutes = sum(float(r["seconds"]) for r in rows) / 60
+    best = summary["best_val_metrics"]
+    lines = [
+        SIM2_TITLE, "",
+        "- **Network**: `yolov3-paddy-lite` (improved, 2 scales (13, 26)), input "
+        f"{summary['img_size']} px, box centres decode with `xy_scale` 2.",
+        f"- **Recipe**: `sim`, continued: `{log['paddy-lite-sim2']['command']}` (half the "
+        "first stage's peak learning rate, warm-up and cosine over the planned epochs).",
+        f"- **Data**: `{log['data-sim2']['command']}` — {pool_images} images of "
+        f"{pool_images // 3} fresh randomised scenes (a seed no earlier stage used), 3 frames "
+        "each; validation on 300 images of whole scenes.",
+        "- **Started from** the first sim-recipe stage (below).",
+        f"- **Epochs**: {summary['epochs_run']} of {summary['max_epochs']}, best epoch "
+        f"{summary['best_epoch']} by validation AP50 / strict mIoU "
+        f"({best.get('AP50', 0):.3f} / {best.get('mIoU', 0):.3f}, matched "
+        f"{best.get('mIoU_matched', 0):.3f}); {minutes:.0f} min on 2 CPU cores in "
+        f"{summary['precision']} (shared with other work).",
+        "- **Loss curve**: `yolov3-paddy-lite-loss.png`", "",
+    ]
+    heldout = data / "heldout-3-eval-sim2.json"
+    if heldout.exists() and "heldout-3-eval-sim2" in log:
+        res = json.loads(heldout.read_text())["results"]
+        lines += [f"## Held-out figures ({res[0]['images']} images of unseen scenes, "
+                  f"`{log['heldout-3']['command']}`)", "",
+                  f"`{log['heldout-3-eval-sim2']['command']}` (NMS box merging 0.6, the "
+                  "default):", "", *_EVAL_HEAD,
+                  _eval_row("first sim stage", res[0]), _eval_row("**this file**", res[-1]),
+                  ""]
+    if closed_loop:
+        lines += [closed_loop.strip(), ""]
+    lines += [SIM2_EARLIER.strip(), "", earlier]
+    (out / "yolov3-paddy-lite.md").write_text("\n".join(lines))

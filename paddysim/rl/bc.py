@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from paddysim.rl.scaling import bound_factors, scale
+from paddysim.rl.scaling import factors_for, scale
 
 
 def collect(make_env, teacher: str, steps: int, seed: int, obs_scaling: str,
@@ -28,7 +28,7 @@ def collect(make_env, teacher: str, steps: int, seed: int, obs_scaling: str,
     from paddysim.envs import policies
 
     env = make_env()
-    factors = bound_factors(env.observation_space) if obs_scaling == "bounds" else None
+    factors = factors_for(env.observation_space, obs_scaling)
     policy = policies.make(teacher, env)
     obs_rows: dict[str, list] = {k: [] for k in env.observation_space.spaces}
     actions, returns = [], []

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from paddysim.envs.policies import Policy
-from paddysim.rl.scaling import SCALINGS, bound_factors, scale
+from paddysim.rl.scaling import SCALINGS, factors_for, scale
 from perception.errors import InputError
 
 META = "paddysim.json"
@@ -82,7 +82,7 @@ class SavedPolicy(Policy):
         if scaling not in SCALINGS:
             raise InputError(f"{path}: {META} field obs_scaling {scaling!r} is not one of "
                              f"{', '.join(SCALINGS)}")
-        self._factors = bound_factors(base.observation_space) if scaling == "bounds" else None
+        self._factors = factors_for(base.observation_space, scaling)
 
     def __call__(self, obs):
         if self._factors is not None:

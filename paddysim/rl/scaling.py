@@ -13,17 +13,31 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-SCALINGS = ("none", "bounds")
+SCALINGS = ("none", "bounds", "bounds_no_box")
+#: columns of an obstacle row holding its image box (observation.py): x1, y1, x2, y2
+BOX_COLUMNS = slice(7, 11)
 
 
-def bound_factors(space: spaces.Dict) -> dict[str, np.ndarray]:
-    """Per key, the float32 factors (same shape as the key's Box) that map it into -1..1."""
+def bound_factors(space: spaces.Dict, drop_box: bool = False) -> dict[str, np.ndarray]:
+    """Per key, the float32 factors (same shape as the key's Box) that map it into -1..1;
+    ``drop_box`` zeroes the obstacles' image-box columns (``bounds_no_box``: a policy that
+    must not read box size, which the perception error model does not reproduce near the
+    camera, where the detector's boxes are cut or smaller than the projected cylinder)."""
     out = {}
     for key, box in space.spaces.items():
         bound = np.maximum(np.abs(box.low), np.abs(box.high)).astype(np.float32)
         out[key] = np.where(bound > 0, 1.0 / np.where(bound > 0, bound, 1.0), 1.0
                             ).astype(np.float32)
+    if drop_box and "obstacles" in out:
+        out["obstacles"][..., BOX_COLUMNS] = 0.0
     return out
+
+
+def factors_for(space: spaces.Dict, scaling: str) -> dict[str, np.ndarray] | None:
+    """The factors of a named scaling (None for ``none``)."""
+    if scaling == "none":
+        return None
+    return bound_factors(space, drop_box=scaling == "bounds_no_box")
 
 
 def scale(obs: dict, factors: dict[str, np.ndarray]) -> dict:
@@ -35,12 +49,12 @@ def scale(obs: dict, factors: dict[str, np.ndarray]) -> dict:
 class ScaledObservation(gym.ObservationWrapper):
     """An env whose feature observations are bound-scaled (see the module docstring)."""
 
-    def __init__(self, env: gym.Env) -> None:
+    def __init__(self, env: gym.Env, scaling: str = "bounds") -> None:
         super().__init__(env)
         space = env.observation_space
         if not isinstance(space, spaces.Dict):
             raise ValueError("bounds scaling needs a feature (Dict) observation")
-        self.factors = bound_factors(space)
+        self.factors = factors_for(space, scaling)
         self.observation_space = spaces.Dict({
             k: spaces.Box(-1.0, 1.0, box.shape, np.float32) for k, box in space.spaces.items()})
 

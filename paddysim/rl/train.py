@@ -31,7 +31,7 @@ def _make_env(scenario: str, obs: str, config: dict, obs_scaling: str):
 
     def thunk():
         env = PaddyAvoidEnv(config={**config, "scenario": scenario, "obs": obs})
-        return ScaledObservation(env) if obs_scaling == "bounds" else env
+        return env if obs_scaling == "none" else ScaledObservation(env, obs_scaling)
     return thunk
 
 
@@ -59,8 +59,13 @@ def plot_curve(csv: Path, out: Path) -> None:
     import matplotlib.pyplot as plt
 
     rows = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
-    fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
+    fig, ax = plt.subplots(1, 3, figsize=(14, 3.5))
     if len(rows):
+        done = rows[rows[:, 4] == 1]  # finished episodes: how fast (agent steps)
+        if len(done):
+            kd = max(1, len(done) // 20)
+            ax[2].plot(done[:, 0], done[:, 2], ".", alpha=0.3)
+            ax[2].plot(done[kd - 1:, 0], np.convolve(done[:, 2], np.ones(kd) / kd, "valid"))
         k = max(1, len(rows) // 20)
         smooth = np.convolve(rows[:, 1], np.ones(k) / k, mode="valid")
         ax[0].plot(rows[:, 0], rows[:, 1], ".", alpha=0.3)
@@ -73,6 +78,8 @@ def plot_curve(csv: Path, out: Path) -> None:
     ax[1].set_xlabel("agent steps")
     ax[1].set_ylabel(f"share of episodes (running mean of {max(1, len(rows) // 20)})")
     ax[1].legend()
+    ax[2].set_xlabel("agent steps")
+    ax[2].set_ylabel("length of finished episodes (agent steps)")
     fig.tight_layout()
     fig.savefig(out, dpi=90)
     plt.close(fig)
