@@ -24,10 +24,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true", help="go on from DIR's newest checkpoint")
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="env setting, e.g. action=discrete or perception.pem=FILE")
-    p.add_argument("--obs-scaling", choices=["bounds", "bounds_no_box", "none"],
-                   default="bounds",
+    p.add_argument("--obs-scaling", choices=["bounds", "bounds_no_box", "bounds_positions",
+                                             "none"], default="bounds",
                    help="bounds: each feature divided by its space's bound (into -1..1); "
-                        "bounds_no_box: the same with the obstacles' image boxes zeroed")
+                        "bounds_no_box: the same with the obstacles' image boxes zeroed; "
+                        "bounds_positions: boxes and velocities zeroed")
     p.add_argument("--envs-per-scenario", type=int, default=4,
                    help="env copies per scenario stepping together (own seeds)")
     p.add_argument("--no-reward-norm", action="store_true",

@@ -13,16 +13,20 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-SCALINGS = ("none", "bounds", "bounds_no_box")
-#: columns of an obstacle row holding its image box (observation.py): x1, y1, x2, y2
-BOX_COLUMNS = slice(7, 11)
+SCALINGS = ("none", "bounds", "bounds_no_box", "bounds_positions")
+#: columns of an obstacle row (observation.py): its relative velocity vx, vy and its image
+#: box x1, y1, x2, y2
+VELOCITY_COLUMNS, BOX_COLUMNS = slice(5, 7), slice(7, 11)
 
 
-def bound_factors(space: spaces.Dict, drop_box: bool = False) -> dict[str, np.ndarray]:
+def bound_factors(space: spaces.Dict, drop_box: bool = False,
+                  drop_velocity: bool = False) -> dict[str, np.ndarray]:
     """Per key, the float32 factors (same shape as the key's Box) that map it into -1..1;
     ``drop_box`` zeroes the obstacles' image-box columns (``bounds_no_box``: a policy that
     must not read box size, which the perception error model does not reproduce near the
-    camera, where the detector's boxes are cut or smaller than the projected cylinder)."""
+    camera, where the detector's boxes are cut or smaller than the projected cylinder);
+    ``drop_velocity`` zeroes the relative velocity too (``bounds_positions``: the tracks'
+    smoothed velocities differ between the model and deep SORT by up to 1 m/s)."""
     out = {}
     for key, box in space.spaces.items():
         bound = np.maximum(np.abs(box.low), np.abs(box.high)).astype(np.float32)
@@ -30,6 +34,8 @@ def bound_factors(space: spaces.Dict, drop_box: bool = False) -> dict[str, np.nd
                             ).astype(np.float32)
     if drop_box and "obstacles" in out:
         out["obstacles"][..., BOX_COLUMNS] = 0.0
+    if drop_velocity and "obstacles" in out:
+        out["obstacles"][..., VELOCITY_COLUMNS] = 0.0
     return out
 
 
@@ -37,7 +43,8 @@ def factors_for(space: spaces.Dict, scaling: str) -> dict[str, np.ndarray] | Non
     """The factors of a named scaling (None for ``none``)."""
     if scaling == "none":
         return None
-    return bound_factors(space, drop_box=scaling == "bounds_no_box")
+    return bound_factors(space, drop_box=scaling in ("bounds_no_box", "bounds_positions"),
+                         drop_velocity=scaling == "bounds_positions")
 
 
 def scale(obs: dict, factors: dict[str, np.ndarray]) -> dict:

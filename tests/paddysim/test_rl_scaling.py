@@ -146,3 +146,17 @@ def test_pretrained_actor_copies_the_baseline():
     fit = pretrain(net, data, epochs=30)
     env.close()
     assert fit["accuracy"] >= 0.95 and fit["samples"] == len(data["actions"])
+
+
+def test_no_box_and_positions_scalings_hide_those_columns_only():
+    from paddysim.rl.scaling import factors_for
+
+    env = PaddyAvoidEnv(scenario="head_on_approach", obs="pem", action="discrete",
+                        memory=True)
+    full = factors_for(env.observation_space, "bounds")["obstacles"]
+    no_box = factors_for(env.observation_space, "bounds_no_box")["obstacles"]
+    positions = factors_for(env.observation_space, "bounds_positions")["obstacles"]
+    assert factors_for(env.observation_space, "none") is None
+    assert np.all(no_box[:, 7:] == 0) and np.array_equal(no_box[:, :7], full[:, :7])
+    assert np.all(positions[:, 5:] == 0) and np.array_equal(positions[:, :5], full[:, :5])
+    env.close()
