@@ -24,6 +24,9 @@ def default_config() -> dict:
         "policy_frequency": None,  # Hz the agent acts at; None = the scenario's camera rate
         "max_obstacles": 4,  # K: obstacle rows in the feature observation
         "memory": False,  # add the blind-zone memory to the observation (paddysim.envs.memory)
+        # agent steps between an action and its effect (training robustness to perception
+        # latency: a policy must act that much earlier); the first ones hold cruise speed
+        "action_delay": 0,
         "v_max": 1.2,  # m/s, top of the speed action
         "max_lateral_offset": 1.0,  # m, |lateral offset| the action may ask for
         "slow_fraction": 0.4,  # discrete "slow" = this share of the scenario's cruise speed
@@ -112,6 +115,10 @@ def check(cfg: dict) -> None:
                     for v in size)):
         raise InputError(f"PaddyAvoid config: image_size must be [W, H] integers in 32..4096, "
                          f"got {size!r}")
+    if not isinstance(cfg["action_delay"], int) or isinstance(cfg["action_delay"], bool) \
+            or not 0 <= cfg["action_delay"] <= 50:
+        raise InputError("PaddyAvoid config: action_delay must be an integer in 0..50 "
+                         "(agent steps)")
     if not isinstance(cfg["memory"], bool):
         raise InputError("PaddyAvoid config: memory must be true or false")
     if cfg["reflections"] is not None and not isinstance(cfg["reflections"], bool):

@@ -172,6 +172,8 @@ class PaddyAvoidEnv(gym.Env):
         self.world: World | None = None
         self.perception = None
         self._tracks = ob.TrackFeatures(k, self.dt)
+        self._delay = int(cfg["action_delay"])
+        self._pending: list[tuple[float, float]] = []
         self._step_aside = StepAside(cfg["step_aside"]) if cfg["step_aside"]["enabled"] \
             else None
         self._frame = None
@@ -207,6 +209,8 @@ class PaddyAvoidEnv(gym.Env):
         if self._step_aside is not None:
             self._step_aside.reset()
         self.t = 0.0
+        # the commands in flight under action_delay: the machine holds its cruise speed
+        self._pending = [(self.cruise_speed, 0.0)] * self._delay
         self.episode_seed = world_seed
         status = self.world.status()
         self._s0 = self._s = status.s
@@ -218,6 +222,9 @@ class PaddyAvoidEnv(gym.Env):
         assert self.world is not None, "call reset() before step()"
         world = self.world
         speed, offset = self._decode(action)
+        if self._delay:  # act on the command given action_delay steps ago
+            self._pending.append((speed, offset))
+            speed, offset = self._pending.pop(0)
         world.lateral_offset = offset
         for _ in range(self.substeps):
             world.step(speed)

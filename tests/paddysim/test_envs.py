@@ -213,3 +213,23 @@ def test_ttc_shaping_warns_before_the_collision():
             break
     env.close()
     assert collided and warned < -0.5  # the penalty came before the collision's -100
+
+
+def test_action_delay_applies_each_command_that_many_steps_later():
+    def speeds(delay: int) -> list[float]:
+        env = PaddyAvoidEnv(scenario="crossing_farmer", action="discrete",
+                            action_delay=delay)
+        env.reset(seed=0)
+        out = []
+        for a in [2] * 12:  # stop, from the first step
+            out.append(env.step(a)[4]["speed"])
+        env.close()
+        return out
+
+    now, late = speeds(0), speeds(3)
+    assert min(late[:3]) > 0.6  # the three commands in flight keep cruise speed
+    assert now[2] < late[2]
+    # from then on the delayed run slows like the immediate one, three steps behind
+    assert late[3:12] == pytest.approx(now[0:9], abs=0.02)
+    with pytest.raises(InputError, match="action_delay"):
+        PaddyAvoidEnv(action_delay=-1)
