@@ -43,3 +43,20 @@ def test_shipped_policy_acts_in_the_env():
             break
     env.close()
     assert actions  # it answered every step with a valid action
+
+
+CLONE = POLICY.parents[1] / "ppo-bc" / "policy.zip"
+
+
+def test_shipped_clone_policy_stops_for_the_head_on_farmer_under_pem():
+    from paddysim.envs.evaluate import run_episode
+    from paddysim.rl.saved import SavedPolicy, env_overrides, read_meta
+
+    meta = read_meta(CLONE)
+    assert meta["obs_scaling"] == "bounds" and meta["init"]["from"] == "stop_until_clear"
+    env = PaddyAvoidEnv(config={"scenario": "head_on_approach", "obs": "pem",
+                                **env_overrides(CLONE)})
+    out = run_episode(env, SavedPolicy(env, CLONE), seed=0)
+    env.close()
+    assert not out["collision"] and out["reached_goal"]
+    assert 40.0 < out["time_s"] < 50.0  # the baseline's pace (44.1 s under pem)
