@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from paddysim.encoder_card import write_encoder_card
-from paddysim.sim_card import write_sim2_card, write_sim_card
+from paddysim.sim_card import write_sim_card
 
 BIN = Path(sys.executable).parent
 TRAIN_IMAGES, HELDOUT_IMAGES = 2400, 400
@@ -46,9 +46,6 @@ THIRD_IMAGES, THIRD_SEED = 4800, 3
 # the same 2,400 images (of the pool's first 1222 episodes) from the same start.
 SIM_IMAGES, SIM_SEED, SIM_EPOCHS = 5313, 11, 11
 HELDOUT3_IMAGES, HELDOUT3_SEED = 300, 5001
-# ... then trained on from that file's best epoch with the same recipe on a second pool of
-# fresh scenes (seed 12), at half the peak learning rate (a continuation, not a new start)
-SIM2_IMAGES, SIM2_SEED, SIM2_EPOCHS, SIM2_LR = 4800, 12, 7, "5e-4"
 AB_IMAGES = 3666
 # The look-alike appearance encoder (#15): fine-tuned from the `encoder` step's file on
 # crops of look-alike scenes (paddysim dataset --lookalikes), P x K batches of whole scenes
@@ -118,17 +115,6 @@ def steps(data: Path) -> dict[str, list[str]]:
         "heldout-3-eval": evaluate("heldout-3-eval.json", "heldout-3",
                                    str(data / "yolov3-paddy-lite-d" / "best.pt"),
                                    str(data / "yolov3-paddy-lite-sim" / "best.pt")),
-        "data-sim2": dataset(SIM2_IMAGES, "pool-12", SIM2_SEED, 3),
-        "paddy-lite-sim2": [pc, "train", "--data", str(data / "pool-12"), "--out",
-                            str(data / "yolov3-paddy-lite-sim2"), "--recipe", "sim",
-                            "--epochs", str(SIM2_EPOCHS), "--val-images", "300", "--config",
-                            "yolov3-paddy-lite", "--split-block", "3", "--batch-size",
-                            str(BATCH), "--img-size", str(IMG), "--precision", _precision(),
-                            "--lr", SIM2_LR, "--init",
-                            str(data / "yolov3-paddy-lite-sim" / "best.pt"), "--quiet"],
-        "heldout-3-eval-sim2": evaluate("heldout-3-eval-sim2.json", "heldout-3",
-                                        str(data / "yolov3-paddy-lite-sim" / "best.pt"),
-                                        str(data / "yolov3-paddy-lite-sim2" / "best.pt")),
     }
     def reid_dataset(images: int, out: str, seed: int) -> list[str]:
         return [*dataset(images, out, seed, 12), "--crops", "--lookalikes"]
@@ -384,10 +370,6 @@ def main(argv: list[str] | None = None) -> int:
             _card_detector(name, data, out, log)
     if (data / "yolov3-paddy-lite-sim" / "summary.json").exists() and "paddy-lite-sim" in log:
         write_sim_card(data, out, log, SIM_IMAGES)
-    if (data / "yolov3-paddy-lite-sim2" / "summary.json").exists() and "paddy-lite-sim2" in log:
-        notes = data / "sim2-card-notes.md"  # the closed-loop figures measured beside it
-        write_sim2_card(data, out, log, SIM2_IMAGES,
-                        notes.read_text() if notes.exists() else "")
     if (data / "encoder-lookalike" / "metrics.json").exists() and "encoder-lookalike" in log:
         write_encoder_card(data, out, log)
     elif (data / "encoder" / "metrics.json").exists():
