@@ -125,8 +125,8 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
     done_steps, prior_wall = 0, 0.0
     last = _latest(ckpt) if resume else None
     n_envs = len(names)
-    model = PPO("MultiInputPolicy", venv, n_steps=max(64, N_STEPS // n_envs), batch_size=256, gamma=0.99,
-                learning_rate=learning_rate, ent_coef=0.005, seed=seed, device="cpu",
+    model = PPO("MultiInputPolicy", venv, n_steps=max(64, N_STEPS // n_envs), batch_size=256,
+                gamma=0.99, learning_rate=learning_rate, ent_coef=0.005, seed=seed, device="cpu",
                 policy_kwargs={"net_arch": NET_ARCH}, verbose=0)
     if last is not None:
         with zipfile.ZipFile(last) as z:
