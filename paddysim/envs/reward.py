@@ -2,9 +2,9 @@
 
 ``progress`` pays per metre gained along the path, so the whole episode can earn at most
 ``goal_distance`` x ``progress``; the penalties are per second (near miss, off path, and the
-optional ``ttc`` shaping: off by default) or once (collision). There is no per-step living cost and no bonus for ending: stopping earns
-nothing, and a collision costs more than any run of per-second penalties within the time
-limit, so ending an episode early never pays.
+optional ``ttc`` shaping: off by default) or once (collision). There is no per-step living
+cost and no bonus for ending: stopping earns nothing, and a collision costs more than any
+run of per-second penalties within the time limit, so ending an episode early never pays.
 """
 
 from __future__ import annotations

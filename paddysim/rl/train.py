@@ -225,7 +225,8 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
                "normalize_reward": normalize_reward, "learning_rate": learning_rate,
                "init": meta.get("init") or _read_init(out),
                "steps": int(model.num_timesteps),
-               "wall_s": round(wall, 1), "steps_per_s": round(model.num_timesteps / max(wall, 1e-9), 1),
+               "wall_s": round(wall, 1),
+               "steps_per_s": round(model.num_timesteps / max(wall, 1e-9), 1),
                "episodes": int(len(rows)), "net_arch": NET_ARCH, "seed": seed,
                "last_50_episodes": {
                    "collision_rate": round(float(tail[:, 3].mean()), 3) if len(tail) else None,
