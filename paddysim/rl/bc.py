@@ -14,6 +14,8 @@ the observation as the policy file will see it (bound-scaled or not).
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from paddysim.rl.scaling import factors_for, scale
@@ -96,3 +98,23 @@ def pretrain(policy, data: dict, epochs: int = 10, lr: float = 1e-3, batch: int 
     return {"accuracy": round(float((pred == actions).float().mean()), 4),
             "value_r2": round(1.0 - resid / max(float(returns.var()), 1e-9), 4),
             "samples": int(n)}
+
+
+def clone_into(policy, make_envs: list, teacher: str, steps: int, seed: int,
+               obs_scaling: str) -> dict:
+    """Clone ``teacher`` into ``policy`` in place: ``steps`` agent steps shared over the
+    raw envs ``make_envs`` (one per scenario, each with its own seeds), then
+    :func:`pretrain`. Returns the record ``train-policy`` writes as ``init.json``."""
+    t0 = time.perf_counter()
+    per = max(1, steps // len(make_envs))
+    runs = [collect(make, teacher, per, seed * 100_000 + 50_000 + 10_000 * i, obs_scaling)
+            for i, make in enumerate(make_envs)]
+    data = {"obs": {k: np.concatenate([r["obs"][k] for r in runs]) for k in runs[0]["obs"]},
+            "actions": np.concatenate([r["actions"] for r in runs]),
+            "returns": np.concatenate([r["returns"] for r in runs])}
+    fit = pretrain(policy, data, seed=seed)
+    return {"from": teacher, "steps": int(len(data["actions"])),
+            "episodes": sum(r["episodes"] for r in runs),
+            "teacher_collision_rate": round(float(np.mean([r["collision_rate"] for r in runs])), 4),
+            "teacher_finish_rate": round(float(np.mean([r["finish_rate"] for r in runs])), 4),
+            **fit, "wall_s": round(time.perf_counter() - t0, 1)}

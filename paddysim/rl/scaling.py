@@ -49,8 +49,7 @@ def factors_for(space: spaces.Dict, scaling: str) -> dict[str, np.ndarray] | Non
 
 def scale(obs: dict, factors: dict[str, np.ndarray]) -> dict:
     """``obs`` with each key multiplied by its factors (float32)."""
-    return {k: (np.asarray(v, np.float32) * factors[k]).astype(np.float32)
-            for k, v in obs.items()}
+    return {k: np.asarray(v, np.float32) * factors[k] for k, v in obs.items()}
 
 
 class ScaledObservation(gym.ObservationWrapper):

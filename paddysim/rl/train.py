@@ -52,6 +52,13 @@ def add_meta(path: Path, meta: dict) -> None:
             z.writestr(META, json.dumps(meta, indent=1))
 
 
+def _running_mean(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``y`` averaged over windows of a twentieth of its length, against the window's last
+    ``x``."""
+    k = max(1, len(y) // 20)
+    return x[k - 1:], np.convolve(y, np.ones(k) / k, mode="valid")
+
+
 def plot_curve(csv: Path, out: Path) -> None:
     import matplotlib
 
@@ -63,16 +70,12 @@ def plot_curve(csv: Path, out: Path) -> None:
     if len(rows):
         done = rows[rows[:, 4] == 1]  # finished episodes: how fast (agent steps)
         if len(done):
-            kd = max(1, len(done) // 20)
             ax[2].plot(done[:, 0], done[:, 2], ".", alpha=0.3)
-            ax[2].plot(done[kd - 1:, 0], np.convolve(done[:, 2], np.ones(kd) / kd, "valid"))
-        k = max(1, len(rows) // 20)
-        smooth = np.convolve(rows[:, 1], np.ones(k) / k, mode="valid")
+            ax[2].plot(*_running_mean(done[:, 0], done[:, 2]))
         ax[0].plot(rows[:, 0], rows[:, 1], ".", alpha=0.3)
-        ax[0].plot(rows[k - 1:, 0], smooth)
+        ax[0].plot(*_running_mean(rows[:, 0], rows[:, 1]))
         for col, label in ((3, "collision"), (4, "reached goal")):
-            ax[1].plot(rows[k - 1:, 0], np.convolve(rows[:, col], np.ones(k) / k, "valid"),
-                       label=label)
+            ax[1].plot(*_running_mean(rows[:, 0], rows[:, col]), label=label)
     ax[0].set_xlabel("agent steps")
     ax[0].set_ylabel("episode return")
     ax[1].set_xlabel("agent steps")
@@ -142,25 +145,11 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
         if csv.exists():
             csv.unlink()
         if init_from is not None:
-            from paddysim.rl.bc import collect, pretrain
+            from paddysim.rl.bc import clone_into
 
-            t_bc = time.perf_counter()
-            per = max(1, init_steps // len(scenarios))
-            clone = [collect(_make_env(s, obs, config, "none"), init_from, per,
-                             seed * 100_000 + 50_000 + 10_000 * i, obs_scaling)
-                     for i, s in enumerate(scenarios)]
-            data = {"obs": {k: np.concatenate([c["obs"][k] for c in clone])
-                            for k in clone[0]["obs"]},
-                    "actions": np.concatenate([c["actions"] for c in clone]),
-                    "returns": np.concatenate([c["returns"] for c in clone])}
-            fit = pretrain(model.policy, data, seed=seed)
-            meta["init"] = {"from": init_from, "steps": int(len(data["actions"])),
-                            "episodes": sum(c["episodes"] for c in clone),
-                            "teacher_collision_rate": round(float(np.mean(
-                                [c["collision_rate"] for c in clone])), 4),
-                            "teacher_finish_rate": round(float(np.mean(
-                                [c["finish_rate"] for c in clone])), 4),
-                            **fit, "wall_s": round(time.perf_counter() - t_bc, 1)}
+            meta["init"] = clone_into(model.policy,
+                                      [_make_env(s, obs, config, "none") for s in scenarios],
+                                      init_from, init_steps, seed, obs_scaling)
             write_json_atomic(out / "init.json", meta["init"])
     if not csv.exists():
         csv.write_text("step,return,length,collision,reached_goal\n")

@@ -113,7 +113,9 @@ class KinematicBody:
         # which bodies sit at HIDDEN_Z now (all do when created)
         self._parked = np.ones(len(self.uids), bool)
         self._mirror_parked = np.ones(len(self.mirror_uids), bool)
-        self._solid: np.ndarray | None = None
+        # the parts with a collision shape (collision queries place and pair only these)
+        self.solid_parts = np.array([i for i, part in enumerate(self.parts) if part.collide],
+                                    int)
 
     def _create(self, part: Part, mirrored: bool) -> int:
         rgba = list(part.rgba)
@@ -145,13 +147,6 @@ class KinematicBody:
     def all_uids(self) -> list[int]:
         return self.uids + self.mirror_uids
 
-    def solid_parts(self) -> np.ndarray:
-        """Indices of the parts that have a collision shape."""
-        if self._solid is None:
-            self._solid = np.array([i for i, part in enumerate(self.parts) if part.collide],
-                                   int)
-        return self._solid
-
     def set_pose(self, root_pos: np.ndarray, root_rot: np.ndarray, local_pos: np.ndarray,
                  local_rot: np.ndarray, frustum: Frustum | None = None,
                  solid_only: bool = False) -> None:
@@ -162,7 +157,7 @@ class KinematicBody:
         self.world_pos = root_pos + local_pos @ root_rot.T
         self.world_rot = root_rot @ local_rot
         if solid_only:
-            solid = self.solid_parts()
+            solid = self.solid_parts
             quats = matrix_to_quaternion(self.world_rot[solid])
             reset, kw = p.resetBasePositionAndOrientation, dict(physicsClientId=self.client)
             for k, i in enumerate(solid.tolist()):

@@ -282,7 +282,7 @@ _BOUND_SLACK = 0.1
 def _closest(a, b, within: float, client: int) -> float:
     """The smallest closest-point distance (m) between the colliding parts of two
     :class:`KinematicBody` objects, or inf when none is within ``within`` m."""
-    pa, pb = a.solid_parts(), b.solid_parts()
+    pa, pb = a.solid_parts, b.solid_parts
     if not len(pa) or not len(pb):
         return math.inf
     gap = np.linalg.norm(a.world_pos[pa][:, None, :] - b.world_pos[pb][None, :, :], axis=2)
