@@ -39,7 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
         importlib.import_module(name).register(sub)
     bench = sub.add_parser("bench", help="benchmarks that print JSON")
     bench.add_argument("kind", choices=sorted(_BENCHMARKS))
-    bench.add_argument("--size", type=int, default=416, help="detector input size (px)")
+    bench.add_argument("--size", default="416",
+                       help="detector input: side in px, or WIDTHxHEIGHT (512x384)")
     bench.add_argument("--json", dest="json_out", default=None, help="also write the JSON here")
     bench.add_argument("--repeats", type=int, default=None, help="timed repetitions")
     bench.add_argument("--config", default=None,

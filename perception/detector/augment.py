@@ -1,4 +1,4 @@
-"""The ``sim`` recipe's image augmentations, on letterboxed ``(S, S, 3)`` uint8 inputs.
+"""The ``sim`` recipe's image augmentations, on letterboxed ``(H, W, 3)`` uint8 inputs.
 
 Boxes are ``(N, 5)`` float32 rows ``class, x1, y1, x2, y2`` in input pixels. Every draw
 comes from the ``rng`` passed in (seeded by the dataset per item and epoch).
@@ -105,27 +105,29 @@ def hsv_jitter(image: np.ndarray, rng: np.random.Generator,
     return cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)
 
 
-def mosaic(images: list[np.ndarray], boxes: list[np.ndarray], size: int,
+def mosaic(images: list[np.ndarray], boxes: list[np.ndarray], size: int | tuple[int, int],
            rng: np.random.Generator, min_kept: float) -> tuple[np.ndarray, np.ndarray]:
-    """Four original-size images (``(H, W, 3)``, boxes in their pixels) → one ``size`` input.
+    """Four original-size images (``(h, w, 3)``, boxes in their pixels) → one input of
+    ``size`` (a square's side or ``(W, H)``).
 
     Image k fills the quadrant k (0 top-left, 1 top-right, 2 bottom-left, 3 bottom-right)
     around a centre drawn in the middle 40 % of the canvas, touching the centre with its
     inner corner; each is first scaled to a random 50–100 % of the letterbox scale.
     """
-    canvas = np.full((size, size, 3), PAD_VALUE, dtype=np.uint8)
-    xc, yc = (int(v) for v in rng.uniform(0.3 * size, 0.7 * size, 2))
+    cw, ch = (int(size), int(size)) if np.ndim(size) == 0 else (int(size[0]), int(size[1]))
+    canvas = np.full((ch, cw, 3), PAD_VALUE, dtype=np.uint8)
+    xc, yc = (int(v) for v in rng.uniform((0.3 * cw, 0.3 * ch), (0.7 * cw, 0.7 * ch)))
     out = []
     for k, (image, bx) in enumerate(zip(images, boxes, strict=True)):
         h, w = image.shape[:2]
-        r = size / max(h, w) * float(rng.uniform(0.5, 1.0))
+        r = min(cw / w, ch / h) * float(rng.uniform(0.5, 1.0))
         nw, nh = max(1, int(round(w * r))), max(1, int(round(h * r)))
         resized = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_LINEAR)
         # where the resized image's top-left corner lands on the canvas
         left = xc - nw if k in (0, 2) else xc
         top = yc - nh if k in (0, 1) else yc
-        qx0, qx1 = (0, xc) if k in (0, 2) else (xc, size)
-        qy0, qy1 = (0, yc) if k in (0, 1) else (yc, size)
+        qx0, qx1 = (0, xc) if k in (0, 2) else (xc, cw)
+        qy0, qy1 = (0, yc) if k in (0, 1) else (yc, ch)
         x0, x1 = max(qx0, left), min(qx1, left + nw)
         y0, y1 = max(qy0, top), min(qy1, top + nh)
         if x1 <= x0 or y1 <= y0:

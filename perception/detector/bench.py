@@ -2,8 +2,8 @@
 
 Per config: ``params`` (trainable tensors' elements), ``residual_blocks``, ``grids`` (output
 grid sides), ``gflops`` (2 × conv multiply-accumulates / 1e9 for one frame) and
-``ms_per_frame`` — the median wall time of the network plus box decoding on one
-``size × size`` frame, BatchNorm fused and channels-last as :class:`Detector` runs it, with
+``ms_per_frame`` — the median wall time of the network plus box decoding on one input of
+``size`` (``416``: square; ``512x384``: 4:3), BatchNorm fused and channels-last as :class:`Detector` runs it, with
 torch's threads set explicitly. The improved and standard models of equal width are timed
 in alternation so that drift in machine load hits both alike; ``ratio_improved_over_standard``
 is standard ms / improved ms (> 1: the paper's model is faster). ``ratio_rounds`` gives the
@@ -28,6 +28,7 @@ import torch
 from perception.detector.configs import CONFIGS
 from perception.detector.detector import Detector, bf16_supported
 from perception.detector.flops import gflops
+from perception.detector.input_size import as_wh, parse_input_size, size_text
 from perception.detector.model import YOLOv3, build_model
 from perception.fileio import write_text_atomic
 
@@ -37,10 +38,15 @@ THREADS = 2
 WARMUP = 3
 
 
-def _runner(model: YOLOv3, size: int, bf16: bool = False):
+def _model(name: str, size: tuple[int, int]) -> YOLOv3:
+    return build_model(name, input_size=size[0], input_height=size[1])
+
+
+def _runner(model: YOLOv3, size: tuple[int, int], bf16: bool = False):
     """A zero-argument callable doing one frame's network + decode through :meth:`Detector.raw`."""
-    det = Detector(model, input_size=size, precision="bf16" if bf16 else "fp32")
-    x = torch.rand(1, 3, size, size).contiguous(memory_format=torch.channels_last)
+    det = Detector(model, input_size=size[0], input_height=size[1],
+                   precision="bf16" if bf16 else "fp32")
+    x = torch.rand(1, 3, size[1], size[0]).contiguous(memory_format=torch.channels_last)
     return lambda: det.raw(x)
 
 
@@ -70,13 +76,14 @@ def _quartiles(values: list[float]) -> dict[str, float]:
             "p75": round(float(q[2]), 3), "rounds": len(values)}
 
 
-def _time_widths(size: int, repeats: int | None, bf16: bool) -> tuple[dict, dict, dict]:
+def _time_widths(size: tuple[int, int], repeats: int | None, bf16: bool
+                 ) -> tuple[dict, dict, dict]:
     """ms per config, ratio of medians and per-round ratio quartiles for both widths."""
     ms_by_config: dict[str, float] = {}
     ratios, rounds = {}, {}
     for width, (improved, standard) in PAIRS.items():
         n = repeats or DEFAULT_REPEATS[width]
-        runs = [_runner(build_model(c, input_size=size), size, bf16) for c in (improved, standard)]
+        runs = [_runner(_model(c, size), size, bf16) for c in (improved, standard)]
         imp, std = _time_rounds(runs, n)
         ms_by_config[improved], ms_by_config[standard] = statistics.median(imp), statistics.median(std)
         ratios[width] = round(ms_by_config[standard] / ms_by_config[improved], 3)
@@ -84,17 +91,23 @@ def _time_widths(size: int, repeats: int | None, bf16: bool) -> tuple[dict, dict
     return ms_by_config, ratios, rounds
 
 
-def benchmark(size: int = 416, repeats: int | None = None, threads: int = THREADS) -> dict:
-    """Measure every config; returns the JSON-ready dict."""
+def benchmark(size: int | tuple[int, int] = 416, repeats: int | None = None,
+              threads: int = THREADS) -> dict:
+    """Measure every config at ``size`` (a square's side or ``(W, H)``); returns the
+    JSON-ready dict."""
+    size = as_wh(size)
     torch.set_num_threads(threads)
     torch.manual_seed(0)
     configs: dict[str, dict] = {}
     for name in CONFIGS:
-        model = build_model(name, input_size=size)
+        model = _model(name, size)
         configs[name] = {
             "head": model.config.head, "width": model.config.width, "depth": model.config.depth,
             "params": int(sum(p.numel() for p in model.parameters())),
-            "residual_blocks": model.residual_blocks(), "grids": model.grids(size),
+            "residual_blocks": model.residual_blocks(),
+            # output grid sides; [rows, columns] per scale for a rectangular input
+            "grids": (model.grids(size[0]) if size[0] == size[1]
+                      else [[size[1] // s, size[0] // s] for s in model.strides]),
             "gflops": round(gflops(model, size), 3),
         }
     ms_by_config, ratios, rounds = _time_widths(size, repeats, bf16=False)
@@ -108,16 +121,16 @@ def benchmark(size: int = 416, repeats: int | None = None, threads: int = THREAD
         bf16 = {"ms_per_frame": {c: round(m, 2) for c, m in bf16_ms.items()},
                 "ratio_improved_over_standard": bf16_ratios, "ratio_rounds": bf16_rounds}
     # end to end (letterbox a 640×480 frame, network, decode, threshold, NMS) for the default
-    det = Detector(build_model("yolov3-paddy-lite", input_size=size))
+    det = Detector(_model("yolov3-paddy-lite", size))
     frame = np.random.default_rng(0).integers(0, 255, (480, 640, 3), dtype=np.uint8)
     e2e = _time_pair([lambda: det.detect(frame)], repeats or DEFAULT_REPEATS["lite"])[0]
     if bf16 is not None:
-        det16 = Detector(build_model("yolov3-paddy-lite", input_size=size), precision="bf16")
+        det16 = Detector(_model("yolov3-paddy-lite", size), precision="bf16")
         bf16["e2e_ms_per_frame_640x480"] = {"yolov3-paddy-lite": round(
             _time_pair([lambda: det16.detect(frame)], repeats or DEFAULT_REPEATS["lite"])[0], 2)}
     lite_ms = configs["yolov3-paddy-lite"]["ms_per_frame"]
     return {
-        "size": size, "threads": threads, "device": "cpu",
+        "size": size_text(*size), "threads": threads, "device": "cpu",
         "timing": "median ms of network + decode, batch 1, BN fused, channels-last, inference_mode",
         "configs": configs,
         "ratio_improved_over_standard": ratios,
@@ -126,17 +139,14 @@ def benchmark(size: int = 416, repeats: int | None = None, threads: int = THREAD
         "bf16": bf16,
         "e2e_ms_per_frame_640x480": {"yolov3-paddy-lite": round(e2e, 2)},
         "goals": {"ratio_full_ge_1.30": ratios["full"] >= 1.30, "ratio_lite_ge_1.30": ratios["lite"] >= 1.30,
-                  "lite_fps_ge_30": lite_ms <= 1000.0 / 30.0},
+                  "lite_fps_ge_30": lite_ms <= 1000.0 / 30.0,
+                  "lite_e2e_le_25ms": e2e <= 25.0},
     }
 
 
 def main(args: argparse.Namespace) -> int:
     """Entry point of ``perception bench detector`` (args: ``size``, ``json_out``, ``repeats``)."""
-    size = int(getattr(args, "size", 416) or 416)
-    if size % 32:
-        from perception.errors import InputError
-
-        raise InputError(f"--size {size}: the detector input must be a multiple of 32.")
+    size = parse_input_size(getattr(args, "size", 416) or 416, "--size")
     result = benchmark(size, getattr(args, "repeats", None))
     text = json.dumps(result, indent=2)
     print(text)

@@ -31,11 +31,11 @@ import torch
 from perception.detector.configs import DEFAULT_CONFIG, get_config
 from perception.detector.datasets import read_dataset
 from perception.detector.detector import bf16_supported
+from perception.detector.input_size import as_wh, parse_input_size, size_text
 from perception.detector.loss_sim import sim_loss
 from perception.detector.model import build_model
 from perception.detector.recipe import make_recipe
 from perception.detector.train_data import DetectionDataset, collate
-from perception.errors import InputError
 from perception.fileio import write_text_atomic
 
 THREADS = 2
@@ -68,9 +68,9 @@ def _data_ms(ds: DetectionDataset, repeats: int) -> float:
     return statistics.median(times[2:])
 
 
-def _step_ms(config: str, size: int, batch: tuple, bf16: bool, channels_last: bool,
+def _step_ms(config: str, size: tuple[int, int], batch: tuple, bf16: bool, channels_last: bool,
              repeats: int) -> float:
-    model = build_model(config, input_size=size).train()
+    model = build_model(config, input_size=size[0], input_height=size[1]).train()
     if channels_last:
         model = model.to(memory_format=torch.channels_last)
     opt = torch.optim.Adam(model.parameters(), lr=1e-4)
@@ -82,7 +82,7 @@ def _step_ms(config: str, size: int, batch: tuple, bf16: bool, channels_last: bo
         t0 = time.perf_counter()
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             maps = model(images)
-        loss, _ = sim_loss([m.float() for m in maps], targets, model.anchors_for(size),
+        loss, _ = sim_loss([m.float() for m in maps], targets, model.anchors_for(size[0]),
                            model.strides, model.num_classes, 2.0)
         opt.zero_grad(set_to_none=True)
         loss.backward()
@@ -91,9 +91,10 @@ def _step_ms(config: str, size: int, batch: tuple, bf16: bool, channels_last: bo
     return statistics.median(times[2:])
 
 
-def benchmark(config: str = DEFAULT_CONFIG, size: int = 416, repeats: int | None = None,
-              threads: int = THREADS) -> dict:
+def benchmark(config: str = DEFAULT_CONFIG, size: int | tuple[int, int] = 416,
+              repeats: int | None = None, threads: int = THREADS) -> dict:
     get_config(config)
+    size = as_wh(size)
     torch.set_num_threads(threads)
     torch.manual_seed(0)
     n = repeats or 8
@@ -114,7 +115,7 @@ def benchmark(config: str = DEFAULT_CONFIG, size: int = 416, repeats: int | None
         step[f"{p}_channels_last"] = round(_step_ms(config, size, batch, p == "bf16", True, n), 1)
     ips = {p: round(BATCH / ((min(step[p], step[f"{p}_channels_last"]) + BATCH * data["sim"])
                              / 1000.0), 1) for p in precisions}
-    return {"config": config, "size": size, "threads": threads, "batch": BATCH,
+    return {"config": config, "size": size_text(*size), "threads": threads, "batch": BATCH,
             "timing": "medians; data on synthetic 640x480 JPEGs; step = forward + sim loss + "
                       "backward + Adam on an in-memory batch",
             "images_per_s": ips, "data_ms_per_image": data, "step_ms": step,
@@ -123,9 +124,7 @@ def benchmark(config: str = DEFAULT_CONFIG, size: int = 416, repeats: int | None
 
 def main(args: argparse.Namespace) -> int:
     """Entry point of ``perception bench train`` (args: ``size``, ``config``, ``json_out``)."""
-    size = int(getattr(args, "size", 416) or 416)
-    if size % 32:
-        raise InputError(f"--size {size}: the detector input must be a multiple of 32.")
+    size = parse_input_size(getattr(args, "size", 416) or 416, "--size")
     result = benchmark(getattr(args, "config", None) or DEFAULT_CONFIG, size,
                        getattr(args, "repeats", None))
     text = json.dumps(result, indent=2)

@@ -20,7 +20,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--out", required=True, help="output folder (best.pt, last.pt, history.csv, loss.png)")
     tr.add_argument("--epochs", type=int, default=50, help="maximum epochs (early stopping ends sooner)")
     tr.add_argument("--batch-size", type=int, default=2, help="images per step (the paper: 2)")
-    tr.add_argument("--img-size", type=int, default=None, help="input side in px, multiple of 32 (default 416)")
+    tr.add_argument("--img-size", default=None,
+                    help="input side in px or WIDTHxHEIGHT (512x384: a 4:3 frame without "
+                         "padding), multiples of 32 (default 416)")
     tr.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate at the start")
     tr.add_argument("--workers", type=int, default=0, help="data-loading worker processes")
     tr.add_argument("--max-images", type=int, default=None, help="use only this many images")

@@ -54,7 +54,8 @@ class Detector:
     """A ready-to-run detector around a :class:`YOLOv3` network.
 
     Attributes:
-        input_size: square network input side in pixels (multiple of 32).
+        input_size: network input width in pixels (multiple of 32).
+        input_height: network input height in pixels (``input_size`` for a square input).
         class_names: names of class ids 0 … C-1.
         config_name: the network's config (``yolov3-paddy-lite`` ...).
         conf_threshold: minimum score kept (0–1).
@@ -69,6 +70,7 @@ class Detector:
         model: YOLOv3,
         class_names: Sequence[str] = CLASS_NAMES,
         input_size: int | None = None,
+        input_height: int | None = None,
         threads: int | None = None,
         conf_threshold: float = 0.25,
         nms_iou: float = 0.45,
@@ -80,9 +82,13 @@ class Detector:
         self.precision = check_precision(precision)
         if threads is not None:
             torch.set_num_threads(int(threads))
+        # no size given: the model's own (square or 4:3); a width alone: a square of it
         self.input_size = int(input_size or model.input_size)
-        if self.input_size % 32:
-            raise ValueError(f"input_size must be a multiple of 32, got {self.input_size}")
+        self.input_height = int(input_height or (model.input_height if input_size is None
+                                                 else self.input_size))
+        if self.input_size % 32 or self.input_height % 32:
+            raise ValueError("input size must be a multiple of 32, got "
+                             f"{self.input_size}x{self.input_height}")
         self.class_names = tuple(class_names)
         self.config_name = model.config.name
         self.conf_threshold = float(conf_threshold)
@@ -117,7 +123,7 @@ class Detector:
                    conf_threshold=conf_threshold, nms_iou=nms_iou, **kwargs)  # type: ignore[arg-type]
 
     def raw(self, batch: torch.Tensor) -> torch.Tensor:
-        """``(B, 3, S, S)`` float in [0, 1] → decoded ``(B, N, 5 + C)`` in input pixels."""
+        """``(B, 3, H, W)`` float in [0, 1] → decoded ``(B, N, 5 + C)`` in input pixels."""
         with torch.inference_mode():
             x = batch.to(self._dtype).contiguous(memory_format=torch.channels_last)
             maps = [m.float() for m in self.model(x)]
@@ -128,7 +134,8 @@ class Detector:
         """Detect in a batch of RGB uint8 ``(H, W, 3)`` images; one ``(N, 6)`` array each."""
         if len(images) == 0:
             return []
-        boxed, infos = zip(*(letterbox(np.asarray(im), self.input_size) for im in images), strict=True)
+        size = (self.input_size, self.input_height)
+        boxed, infos = zip(*(letterbox(np.asarray(im), size) for im in images), strict=True)
         preds = self.raw(torch.from_numpy(to_tensor_batch(list(boxed)))).numpy()
         return [self._postprocess(p, info) for p, info in zip(preds, infos, strict=True)]
 

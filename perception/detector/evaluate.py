@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from perception.detector.datasets import load_sample, read_dataset
+from perception.detector.input_size import parse_input_size
 from perception.detector.nms import BOX_MERGE, check_box_merge
 from perception.errors import InputError
 from perception.fileio import write_json_atomic
@@ -89,7 +90,9 @@ def time_per_image(detector, data_dir: str, images: int = 60, conf_threshold: fl
 def evaluate(detector, data_dir: str, max_images: int | None = None) -> dict:
     arrays, times = collect(detector, data_dir, max_images)
     ms = time_per_image(detector, data_dir)
-    return {"config": detector.config_name, "precision": detector.precision, "images": len(times),
+    return {"config": detector.config_name, "precision": detector.precision,
+            "input_size": [detector.input_size, getattr(detector, "input_height", detector.input_size)],
+            "images": len(times),
             "ms_per_image": round(ms, 2), "fps": round(1000 / ms, 2),
             **score(arrays, tuple(detector.class_names))}
 
@@ -105,8 +108,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--box-merge", type=float, default=BOX_MERGE, metavar="IOU",
                    help="kept boxes average their NMS cluster above this IoU; 0 = plain NMS "
                         f"(default {BOX_MERGE}, as in the closed loop)")
-    p.add_argument("--img-size", type=int, default=None,
-                   help="network input side in px, multiple of 32 (default: the weights' own)")
+    p.add_argument("--img-size", default=None,
+                   help="network input side in px or WIDTHxHEIGHT, multiples of 32 "
+                        "(default: the weights' own)")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                    help="the network's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
@@ -120,14 +124,12 @@ def main(args: argparse.Namespace) -> int:
 
     precision = check_precision(args.precision, "--precision")
     check_box_merge(args.box_merge, "--box-merge")
-    if args.img_size is not None and (args.img_size < 64 or args.img_size % 32):
-        raise InputError(f"--img-size {args.img_size}: the network input side must be a "
-                         "multiple of 32, at least 64 px.")
+    size = parse_input_size(args.img_size) if args.img_size is not None else (None, None)
     results = []
     for path in args.weights:
         det = Detector.from_weights(path, threads=args.threads, conf_threshold=args.conf_threshold,
                                     precision=precision, box_merge=args.box_merge,
-                                    input_size=args.img_size)
+                                    input_size=size[0], input_height=size[1])
         results.append({"weights": path, **evaluate(det, args.data, args.max_images)})
     print(f"{'config':<20} {'mIoU':>6} {'matched':>8} {'AP50':>6} {'AP50 pers':>9} "
           f"{'AP50 buff':>9} {'FPS':>7}")

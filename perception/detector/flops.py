@@ -10,9 +10,12 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from perception.detector.input_size import as_wh
 
-def conv_macs(model: nn.Module, size: int) -> int:
-    """Multiply-accumulates of all ``nn.Conv2d`` layers for one ``(1, 3, size, size)`` input."""
+
+def conv_macs(model: nn.Module, size: int | tuple[int, int]) -> int:
+    """Multiply-accumulates of all ``nn.Conv2d`` layers for one ``(1, 3, H, W)`` input
+    (``size`` a square's side or ``(W, H)``)."""
     total = 0
 
     def hook(module: nn.Conv2d, _inputs: tuple, output: torch.Tensor) -> None:
@@ -26,7 +29,8 @@ def conv_macs(model: nn.Module, size: int) -> int:
     model.eval()
     try:
         with torch.inference_mode():
-            model(torch.zeros(1, 3, size, size))
+            w, h = as_wh(size)
+            model(torch.zeros(1, 3, h, w))
     finally:
         for h in handles:
             h.remove()
@@ -34,6 +38,6 @@ def conv_macs(model: nn.Module, size: int) -> int:
     return total
 
 
-def gflops(model: nn.Module, size: int) -> float:
-    """``2 × conv_macs / 1e9`` for a square input of ``size`` pixels."""
+def gflops(model: nn.Module, size: int | tuple[int, int]) -> float:
+    """``2 × conv_macs / 1e9`` for an input of ``size`` (a square's side or ``(W, H)``)."""
     return 2.0 * conv_macs(model, size) / 1e9

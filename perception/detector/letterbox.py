@@ -1,6 +1,7 @@
-"""Letterbox resizing: fit an image into a square network input keeping its aspect ratio.
+"""Letterbox resizing: fit an image into the network input keeping its aspect ratio.
 
-The image is scaled by ``r = min(S / h, S / w)``, centred and padded with grey (114).
+The input is ``S × S`` or ``W × H`` (input_size.py). The image is scaled by
+``r = min(H / h, W / w)``, centred and padded with grey (114).
 :func:`unletterbox_boxes` maps boxes from network-input pixels back to original pixels.
 """
 
@@ -25,20 +26,22 @@ class LetterboxInfo:
     height: int
 
 
-def letterbox(image: np.ndarray, size: int) -> tuple[np.ndarray, LetterboxInfo]:
-    """``(H, W, 3)`` uint8 → ``(size, size, 3)`` uint8 plus the placement.
+def letterbox(image: np.ndarray, size: int | tuple[int, int]) -> tuple[np.ndarray, LetterboxInfo]:
+    """``(h, w, 3)`` uint8 → ``(H, W, 3)`` uint8 plus the placement; ``size`` is a square's
+    side or ``(W, H)``.
 
     Raises:
         ValueError: if ``image`` is not an ``(H, W, 3)`` array with H, W > 0.
     """
     if image.ndim != 3 or image.shape[2] != 3 or image.shape[0] == 0 or image.shape[1] == 0:
         raise ValueError(f"expected an (H, W, 3) RGB image, got shape {image.shape}")
+    out_w, out_h = (int(size), int(size)) if np.ndim(size) == 0 else (int(size[0]), int(size[1]))
     h, w = image.shape[:2]
-    r = min(size / h, size / w)
+    r = min(out_h / h, out_w / w)
     nw, nh = max(1, int(round(w * r))), max(1, int(round(h * r)))
     resized = image if (nw, nh) == (w, h) else cv2.resize(image, (nw, nh), interpolation=cv2.INTER_LINEAR)
-    px, py = (size - nw) // 2, (size - nh) // 2
-    out = np.full((size, size, 3), PAD_VALUE, dtype=np.uint8)
+    px, py = (out_w - nw) // 2, (out_h - nh) // 2
+    out = np.full((out_h, out_w, 3), PAD_VALUE, dtype=np.uint8)
     out[py : py + nh, px : px + nw] = resized
     return out, LetterboxInfo(r, float(px), float(py), w, h)
 
@@ -62,6 +65,6 @@ def unletterbox_boxes(boxes: np.ndarray, info: LetterboxInfo) -> np.ndarray:
 
 
 def to_tensor_batch(images: list[np.ndarray]) -> np.ndarray:
-    """List of ``(S, S, 3)`` uint8 → ``(B, 3, S, S)`` float32 in [0, 1]."""
+    """List of ``(H, W, 3)`` uint8 → ``(B, 3, H, W)`` float32 in [0, 1]."""
     batch = np.stack(images).astype(np.float32) / 255.0
     return np.ascontiguousarray(batch.transpose(0, 3, 1, 2))

@@ -60,7 +60,7 @@ def yolo_loss(
         ``bbox`` and, for each scale s, ``output_{s}_loss`` and ``output_{s}_{term}``.
     """
     batch = maps[0].shape[0]
-    size = maps[0].shape[-1] * strides[0]
+    area = float(maps[0].shape[-1] * maps[0].shape[-2] * strides[0] ** 2)  # input W·H, px²
     flat_anchors = anchors.reshape(-1, 2)
     gt_boxes = targets[:, 2:6]
     gt_wh = (gt_boxes[:, 2:] - gt_boxes[:, :2]).clamp(min=1e-3)
@@ -98,7 +98,7 @@ def yolo_loss(
         cls = F.binary_cross_entropy_with_logits(resp[:, 5:], cls_t, reduction="sum")
         txy = gxy - torch.stack([gi, gj], dim=1).to(p.dtype)
         twh = torch.log(gt_wh[sel] / anchors[s][a_idx])
-        weight = 2.0 - gt_wh[sel].prod(-1) / float(size * size)
+        weight = 2.0 - gt_wh[sel].prod(-1) / area
         err = (torch.sigmoid(resp[:, :2]) - txy).pow(2).sum(-1) + (resp[:, 2:4] - twh).pow(2).sum(-1)
         bbox = (weight * err).sum()
         scale_loss = (conf + cls + bbox) / batch

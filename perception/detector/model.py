@@ -1,8 +1,8 @@
 """The YOLOv3 network: Darknet-53 backbone + a head, with its anchors as a buffer.
 
 ``YOLOv3.forward`` returns raw maps (see heads.py); :mod:`perception.detector.decode`
-turns them into boxes. Anchors are stored in input pixels at ``config.input_size`` and
-scale with the actual input size at decode time.
+turns them into boxes. Anchors are stored in input pixels at ``input_size`` (the input's
+width) and scale with the actual input width at decode time.
 """
 
 from __future__ import annotations
@@ -21,20 +21,24 @@ class YOLOv3(nn.Module):
 
     Attributes:
         config: the design (head, width, depth, classes, default input size).
-        input_size: default square input side (px); the anchors refer to this size.
+        input_size: default input width (px); the anchors refer to this width.
+        input_height: default input height (px): ``input_size`` for a square input, less
+            for a 4:3 one (see input_size.py).
         anchors: buffer ``(num_scales, 3, 2)`` — anchor ``(w, h)`` px at ``input_size``.
         strides: output strides, coarsest first (``(32, 16)`` or ``(32, 16, 8)``).
     """
 
     def __init__(
         self, config: DetectorConfig, anchors: torch.Tensor | None = None,
-        input_size: int | None = None,
+        input_size: int | None = None, input_height: int | None = None,
     ) -> None:
         super().__init__()
         self.config = config
         self.input_size = int(input_size or config.input_size)
-        if self.input_size % 32:
-            raise ValueError(f"input size must be a multiple of 32, got {self.input_size}")
+        self.input_height = int(input_height or self.input_size)
+        if self.input_size % 32 or self.input_height % 32:
+            raise ValueError("input size must be a multiple of 32, got "
+                             f"{self.input_size}x{self.input_height}")
         self.backbone = Darknet53(config)
         self.head = build_head(config, self.backbone.out_channels)
         if anchors is None:
@@ -53,12 +57,17 @@ class YOLOv3(nn.Module):
         """``(B, 3, S, S)`` RGB in [0, 1] → raw maps ``(B, 3·(5+C), S/stride, S/stride)``."""
         return self.head(self.backbone(x))
 
+    @property
+    def input_wh(self) -> tuple[int, int]:
+        """The default input ``(width, height)`` in px."""
+        return self.input_size, self.input_height
+
     def anchors_for(self, size: int) -> torch.Tensor:
-        """Anchors ``(S, 3, 2)`` rescaled to pixels of a ``size`` × ``size`` input."""
+        """Anchors ``(S, 3, 2)`` rescaled to pixels of an input ``size`` px wide."""
         return self.anchors * (float(size) / self.input_size)
 
     def predict(self, x: torch.Tensor) -> torch.Tensor:
-        """``(B, 3, S, S)`` → decoded ``(B, N, 5 + C)`` (see :func:`decode.decode`)."""
+        """``(B, 3, H, W)`` → decoded ``(B, N, 5 + C)`` (see :func:`decode.decode`)."""
         return decode(self(x), self.anchors_for(x.shape[-1]), self.strides, self.num_classes,
                       self.config.xy_scale)
 
@@ -67,7 +76,8 @@ class YOLOv3(nn.Module):
         return count_residual_blocks(self.backbone)
 
     def grids(self, size: int) -> list[int]:
-        """Output grid sides for a square input of ``size`` px (e.g. ``[13, 26]`` at 416)."""
+        """Output grid sides for a square input of ``size`` px (e.g. ``[13, 26]`` at 416);
+        for a ``W × H`` input pass each side."""
         return [size // s for s in self.strides]
 
     def fuse(self) -> YOLOv3:
@@ -93,14 +103,16 @@ class YOLOv3(nn.Module):
 
 
 def build_model(
-    config: str | DetectorConfig, anchors: torch.Tensor | None = None, input_size: int | None = None
+    config: str | DetectorConfig, anchors: torch.Tensor | None = None, input_size: int | None = None,
+    input_height: int | None = None,
 ) -> YOLOv3:
     """A freshly initialised network for a config name or object.
 
-    ``anchors`` ``(S, 3, 2)`` px at ``input_size`` replace the config's defaults; when only
-    ``input_size`` is given, the config's anchors are rescaled to it.
+    ``anchors`` ``(S, 3, 2)`` px at ``input_size`` (the input width) replace the config's
+    defaults; when only ``input_size`` is given, the config's anchors are rescaled to it.
+    ``input_height`` defaults to ``input_size`` (square).
     """
     cfg = get_config(config) if isinstance(config, str) else config
     if anchors is None and input_size is not None:
         anchors = torch.tensor(cfg.anchors, dtype=torch.float32) * (input_size / cfg.input_size)
-    return YOLOv3(cfg, anchors, input_size)
+    return YOLOv3(cfg, anchors, input_size, input_height)

@@ -26,6 +26,7 @@ from perception.detector.datasets import letterboxed_sizes, read_dataset, split_
 from perception.detector.detector import check_precision
 from perception.detector.ema import ModelEMA
 from perception.detector.history import plot_losses, write_csv
+from perception.detector.input_size import parse_input_size, size_text
 from perception.detector.loss import yolo_loss
 from perception.detector.loss_sim import sim_loss
 from perception.detector.model import YOLOv3, build_model
@@ -127,13 +128,15 @@ def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
     return {k: v / max(n, 1) for k, v in totals.items()}
 
 
-def _val_metrics(model: YOLOv3, samples, names, size: int, precision: str) -> dict[str, float]:
+def _val_metrics(model: YOLOv3, samples, names, size: tuple[int, int], precision: str
+                 ) -> dict[str, float]:
     """Strict / matched mIoU and AP50 of ``model`` on the validation images (original
     pixels, conf ≥ 0.05 so that AP sees the curve)."""
     from perception.detector.detector import Detector
     from perception.detector.evaluate import collect_samples, score
 
-    det = Detector(model, class_names=names, input_size=size, conf_threshold=0.05,
+    det = Detector(model, class_names=names, input_size=size[0], input_height=size[1],
+                   conf_threshold=0.05,
                    precision="bf16" if precision == "bf16" else "fp32")
     arrays, _ = collect_samples(det, samples, names)
     res = score(arrays, tuple(names))
@@ -148,7 +151,7 @@ def train(
     *,
     epochs: int = 50,
     batch_size: int = 2,
-    img_size: int | None = None,
+    img_size: int | str | tuple[int, int] | None = None,
     lr: float = 1e-3,
     lr_patience: int = 2,
     stop_patience: int = 3,
@@ -172,7 +175,9 @@ def train(
         out_dir: where every output goes (created). epochs: maximum epochs.
         batch_size: images per step (the paper: 2; on 2 CPU cores 2 and 8 give the same
             images per second, and 2 takes more steps per epoch).
-        img_size: square input side (multiple of 32; default the config's 416).
+        img_size: input side, ``"WxH"`` or ``(W, H)`` (multiples of 32; default the
+            config's 416 square). A 4:3 input (``512x384``) fits 640×480 frames without
+            padding; the anchors refer to the width.
         lr, lr_patience, stop_patience: Adam's start rate, epochs without validation
             improvement before halving it, and before stopping.
         workers: DataLoader worker processes. max_images: use only this many images.
@@ -205,9 +210,8 @@ def train(
     if threads:
         torch.set_num_threads(int(threads))
     cfg = dataclasses.replace(get_config(config), xy_scale=rec_.xy_scale)
-    size = int(img_size or cfg.input_size)
-    if size % 32 or size < 32:
-        raise InputError(f"--img-size {size}: must be a positive multiple of 32.")
+    size_wh = parse_input_size(img_size or cfg.input_size)
+    size = size_wh[0]  # the width: what the anchors refer to
     out = Path(out_dir)
     paths = {"weights": out / "best.pt", "checkpoint": out / "last.pt", "csv": out / "history.csv",
              "png": out / "loss.png", "summary": out / "summary.json"}
@@ -217,15 +221,15 @@ def train(
                          f"config {cfg.name!r} predicts {cfg.num_classes}.")
     train_s, val_s = split_samples(spec, max_images, split_block, val_images)
     out.mkdir(parents=True, exist_ok=True)
-    state = (_load_checkpoint(paths["checkpoint"], cfg.name, size, split_block, rec_.name)
+    state = (_load_checkpoint(paths["checkpoint"], cfg.name, size_wh, split_block, rec_.name)
              if resume else None)
     if state is not None:
-        model = YOLOv3(cfg, state["model"]["anchors"], size)
+        model = YOLOv3(cfg, state["model"]["anchors"], *size_wh)
         model.load_state_dict(state["model"]["state_dict"])
     else:
         source = load_weights(init)[0] if init else None
         model = build_model(cfg, _choose_anchors(cfg, train_s, spec.names, size, anchors,
-                                                 spec.seed, source, init), size)
+                                                 spec.seed, source, init), *size_wh)
         if source is not None:
             n = _transfer(model, source)
             if not quiet:
@@ -241,9 +245,9 @@ def train(
         if ema is not None and "ema" in state:
             ema.load_state_dict(state["ema"])
     resumed_from = rec["epoch"] if state is not None else None
-    train_ds = DetectionDataset(train_s, spec.names, size, augment=True, seed=spec.seed,
+    train_ds = DetectionDataset(train_s, spec.names, size_wh, augment=True, seed=spec.seed,
                                 aug=rec_.augment)
-    val_ds = DetectionDataset(val_s, spec.names, size)
+    val_ds = DetectionDataset(val_s, spec.names, size_wh)
     drop_last = len(train_ds) > batch_size
     steps_per_epoch = len(train_ds) // batch_size if drop_last else 1
     if max_batches is not None:
@@ -279,7 +283,7 @@ def train(
         va = _run_epoch(judged, vloader, None, max_batches, f"epoch {epoch}/{epochs} val", quiet,
                         bf16, rec_)
         if rec_.select == "val_metrics":
-            va.update(_val_metrics(judged, val_s, spec.names, size, precision))
+            va.update(_val_metrics(judged, val_s, spec.names, size_wh, precision))
             figure = -va["fitness"]  # lower is better, like a loss
         else:
             figure = va["loss"]
@@ -290,7 +294,8 @@ def train(
         if figure < rec["best_val"]:
             rec.update(best_val=figure, best_epoch=epoch, bad=0, lr_bad=0)
             save_weights(judged, paths["weights"], spec.names,
-                         meta={"epoch": epoch, "val_loss": va["loss"], "img_size": size,
+                         meta={"epoch": epoch, "val_loss": va["loss"],
+                               "img_size": size_wh[0], "img_height": size_wh[1],
                                "precision": precision, "recipe": rec_.name,
                                **({"val_fitness": va["fitness"]} if "fitness" in va else {})})
         elif rec_.schedule == "plateau":
@@ -303,27 +308,28 @@ def train(
         rec["epoch"] = epoch
         write_csv(paths["csv"], rec["history"], cfg.num_scales)
         plot_losses(paths["png"], rec["history"], cfg.num_scales, f"{cfg.name} loss")
-        _save_checkpoint(paths["checkpoint"], model, optimizer, rec, spec.names, cfg.name, size,
+        _save_checkpoint(paths["checkpoint"], model, optimizer, rec, spec.names, cfg.name, size_wh,
                          split_block, rec_.name, ema)
         if not quiet:
             extra = (f" val AP50 {va['AP50']:.3f} mIoU {va['mIoU']:.3f} matched "
                      f"{va['mIoU_matched']:.3f}" if "fitness" in va else "")
             print(f"epoch {epoch}: loss {tr['loss']:.4f} val_loss {va['loss']:.4f}{extra} "
                   f"lr {row['lr']:.2e} ({row['seconds']:.0f} s)", file=sys.stderr)
-    return _write_summary(paths, rec, cfg.name, size, resumed_from, epochs, precision,
-                          split_block, rec_)
+    return _write_summary(paths, rec, cfg.name, size_wh, resumed_from, epochs,
+                          precision, split_block, rec_)
 
 
-def _save_checkpoint(path, model, optimizer, rec, names, config_name: str, size: int,
+def _save_checkpoint(path, model, optimizer, rec, names, config_name: str, size: tuple[int, int],
                      split_block: int, recipe: str = "paper", ema: ModelEMA | None = None) -> None:
     extra = {"ema": ema.state_dict()} if ema is not None else {}
-    atomic_torch_save({"format": CHECKPOINT_FORMAT, "config_name": config_name, "img_size": size,
+    atomic_torch_save({"format": CHECKPOINT_FORMAT, "config_name": config_name,
+                       "img_size": size[0], "img_height": size[1],
                        "split_block": split_block, "recipe": recipe,
                        "model": weights_dict(model, names), "optimizer": optimizer.state_dict(),
                        "torch_rng": torch.get_rng_state(), **extra, **rec}, path)
 
 
-def _load_checkpoint(path: Path, config_name: str, size: int, split_block: int = 1,
+def _load_checkpoint(path: Path, config_name: str, size: tuple[int, int], split_block: int = 1,
                      recipe: str = "paper") -> dict | None:
     """The checkpoint in ``path`` if any; one of another config, size or split is an InputError."""
     if not path.is_file():
@@ -334,10 +340,12 @@ def _load_checkpoint(path: Path, config_name: str, size: int, split_block: int =
         raise InputError(f"{path}: checkpoint is unreadable (truncated?); delete it or pass --no-resume.") from None
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
         raise InputError(f"{path}: not a training checkpoint (field 'format'); delete it or pass --no-resume.")
-    if state.get("config_name") != config_name or state.get("img_size") != size:
+    saved = (state.get("img_size"), state.get("img_height", state.get("img_size")))
+    if state.get("config_name") != config_name or saved != tuple(size):
+        there = size_text(*saved) if None not in saved else "?"
         raise InputError(
-            f"{path}: checkpoint is for config {state.get('config_name')!r} at {state.get('img_size')} px, "
-            f"not {config_name!r} at {size} px; use another --out or pass --no-resume."
+            f"{path}: checkpoint is for config {state.get('config_name')!r} at {there} px, "
+            f"not {config_name!r} at {size_text(*size)} px; use another --out or pass --no-resume."
         )
     if state.get("split_block", 1) != split_block:  # another split: other validation images
         raise InputError(
@@ -352,12 +360,13 @@ def _load_checkpoint(path: Path, config_name: str, size: int, split_block: int =
     return state
 
 
-def _write_summary(paths: dict, rec: dict, config_name: str, size: int, resumed_from, epochs: int,
+def _write_summary(paths: dict, rec: dict, config_name: str, size: tuple[int, int], resumed_from,
+                   epochs: int,
                    precision: str, split_block: int, recipe: Recipe | None = None) -> dict:
     best = next((r for r in rec["history"] if r["epoch"] == rec["best_epoch"]), {})
     per_scale = {k[len("val_"):]: v for k, v in best.items() if k.startswith("val_output_") and k.endswith("_loss")}
     summary = {
-        "config": config_name, "img_size": size, "precision": precision,
+        "config": config_name, "img_size": size[0], "img_height": size[1], "precision": precision,
         "split_block": split_block, "best_epoch": rec["best_epoch"],
         "recipe": recipe.describe() if recipe is not None else {"name": "paper"},
         "best_val_loss": best.get("val_loss"),

@@ -1,8 +1,8 @@
 """Torch dataset for training: letterboxed images, augmentations (augment.py), targets in
 input pixels.
 
-Each item is ``(image (3, S, S) float32 in [0, 1], boxes (N, 5) class, x1, y1, x2, y2)``;
-:func:`collate` stacks a batch into ``(B, 3, S, S)`` and ``(M, 6)`` targets
+Each item is ``(image (3, H, W) float32 in [0, 1], boxes (N, 5) class, x1, y1, x2, y2)``;
+:func:`collate` stacks a batch into ``(B, 3, H, W)`` and ``(M, 6)`` targets
 ``batch_index, class, x1, y1, x2, y2`` (the layout loss.py expects).
 """
 
@@ -25,14 +25,14 @@ from perception.detector.letterbox import letterbox, letterbox_boxes
 
 
 class DetectionDataset(Dataset):
-    """Samples letterboxed to ``size``, augmented as ``aug`` says (none when ``augment`` is
+    """Samples letterboxed to ``size`` (a square's side or ``(W, H)``), augmented as ``aug`` says (none when ``augment`` is
     false; the paper's flips by default).
 
     Every draw comes from a generator seeded by ``seed``, the epoch and the item index
     (reproducible per epoch, the same whatever the worker count).
     """
 
-    def __init__(self, samples: list[Sample], names: tuple[str, ...], size: int,
+    def __init__(self, samples: list[Sample], names: tuple[str, ...], size: int | tuple[int, int],
                  augment: bool = False, seed: int = 0, aug: AugmentConfig | None = None) -> None:
         self.samples = samples
         self.names = names

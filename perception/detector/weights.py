@@ -4,7 +4,8 @@ Layout (all fields required unless noted)::
 
     {"format": "perception.detector.weights", "version": 1,
      "config": DetectorConfig.to_dict(), "class_names": [str, ...],
-     "anchors": float tensor (S, 3, 2) px at input_size, "input_size": int,
+     "anchors": float tensor (S, 3, 2) px at input_size, "input_size": int (width),
+     "input_height": int (optional; absent: square, = input_size),
      "state_dict": {name: tensor}, "meta": {str: str | int | float}  (optional)}
 
 A training checkpoint (``last.pt``, see train.py) is accepted wherever a weights file is: its
@@ -47,6 +48,7 @@ def weights_dict(model: YOLOv3, class_names: list[str] | tuple[str, ...], meta: 
         "class_names": list(class_names),
         "anchors": model.anchors.detach().cpu().clone(),
         "input_size": int(model.input_size),
+        "input_height": int(model.input_height),
         "state_dict": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
         "meta": dict(meta or {}),
     }
@@ -84,6 +86,8 @@ def read_weights_file(path: str | os.PathLike) -> dict:
                       ("input_size", int), ("state_dict", dict)):
         if not isinstance(data.get(key), kind):
             raise InputError(f"{path}: field {key!r} is missing or not a {kind.__name__}.")
+    if "input_height" in data and not isinstance(data["input_height"], int):
+        raise InputError(f"{path}: field 'input_height' is not an int.")
     if data.get("version") != VERSION:
         raise InputError(f"{path}: field 'version' is {data.get('version')!r}; this code reads {VERSION}.")
     return data
@@ -114,7 +118,7 @@ def load_weights(
             f"{cfg.num_classes}-class config."
         )
     try:
-        model = YOLOv3(cfg, data["anchors"], data["input_size"])
+        model = YOLOv3(cfg, data["anchors"], data["input_size"], data.get("input_height"))
         model.load_state_dict(data["state_dict"], strict=True)
     except (RuntimeError, ValueError) as err:
         first = str(err).strip().splitlines()[0][:200]

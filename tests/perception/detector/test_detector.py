@@ -131,3 +131,28 @@ def test_bf16_matches_fp32_and_leaves_the_model_alone() -> None:
 def test_bf16_is_refused_without_native_support() -> None:
     with pytest.raises(InputError, match="native bfloat16"):
         Detector(_model_with_stats(), precision="bf16")
+
+
+def test_parse_input_size() -> None:
+    from perception.detector.input_size import parse_input_size, size_text
+
+    assert parse_input_size("512x384") == (512, 384)
+    assert parse_input_size("416") == (416, 416) == parse_input_size(416)
+    assert parse_input_size((320, 256)) == (320, 256)
+    assert size_text(416, 416) == "416" and size_text(512, 384) == "512x384"
+    for bad in ("500x384", "32", "x", "512x384x3", ""):
+        with pytest.raises(InputError, match="--img-size"):
+            parse_input_size(bad)
+
+
+def test_letterbox_into_a_4_3_input_has_no_padding() -> None:
+    image = np.zeros((480, 640, 3), np.uint8)
+    boxed, info = letterbox(image, (512, 384))
+    assert boxed.shape == (384, 512, 3)
+    assert (info.scale, info.pad_x, info.pad_y) == (0.8, 0.0, 0.0)
+    boxes = np.array([[100.0, 200.0, 150.0, 300.0]], np.float32)
+    assert np.allclose(letterbox_boxes(boxes, info), [[80, 160, 120, 240]])
+    assert np.allclose(unletterbox_boxes(letterbox_boxes(boxes, info), info), boxes)
+    # the square input of the same width pads 64 px above and below
+    _, square = letterbox(image, 512)
+    assert (square.scale, square.pad_y) == (0.8, 64.0)

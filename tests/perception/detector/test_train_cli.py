@@ -157,3 +157,34 @@ def test_bench_json_keys(tmp_path, capsys) -> None:
     assert data["configs"]["yolov3-paddy"]["residual_blocks"] == 23
     assert data["configs"]["yolov3-paddy"]["grids"] == [2, 4]
     assert set(data["ratio_improved_over_standard"]) == {"full", "lite"}
+
+
+def test_rectangular_input_trains_resumes_and_loads(tiny_dataset, tmp_path) -> None:
+    """A 4:3 input (``--img-size 128x96``): the weights keep both sides, the detector runs at
+    them by default, and a checkpoint of one shape refuses another."""
+    out = tmp_path / "rect"
+    s = train(tiny_dataset, "yolov3-paddy-lite", out, epochs=1, img_size="128x96",
+              batch_size=2, max_batches=1, quiet=True, recipe="sim")
+    assert (s["img_size"], s["img_height"]) == (128, 96)
+    model, info = load_weights(out / "best.pt")
+    assert model.input_wh == (128, 96) and info["input_height"] == 96
+    maps = model(torch.zeros(1, 3, 96, 128))
+    assert [tuple(m.shape[-2:]) for m in maps] == [(3, 4), (6, 8)]
+    det = Detector.from_weights(out / "best.pt")
+    assert (det.input_size, det.input_height) == (128, 96)
+    assert det.detect(np.zeros((480, 640, 3), np.uint8)).shape[1] == 6
+    with pytest.raises(InputError, match="at 128x96 px, not 'yolov3-paddy-lite' at 128 px"):
+        train(tiny_dataset, "yolov3-paddy-lite", out, epochs=2, img_size=128, batch_size=2,
+              max_batches=1, quiet=True, recipe="sim")
+    again = train(tiny_dataset, "yolov3-paddy-lite", out, epochs=2, img_size=(128, 96),
+                  batch_size=2, max_batches=1, quiet=True, recipe="sim")
+    assert again["resumed_from"] == 1
+
+
+def test_cli_rejects_a_bad_img_size(tiny_dataset, tmp_path, capsys) -> None:
+    for bad in ("500x384", "512x", "big"):
+        out = tmp_path / f"o-{bad}"
+        assert main(["train", "--data", str(tiny_dataset), "--out", str(out),
+                     "--img-size", bad, "--quiet"]) == 2
+        assert "--img-size" in capsys.readouterr().err
+        assert not (out / "last.pt").exists()
