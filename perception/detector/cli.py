@@ -69,7 +69,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     onnx = ex_sub.add_parser("onnx", help="ONNX (needs onnx; onnxruntime to run it)")
     onnx.add_argument("--weights", required=True)
     onnx.add_argument("--out", required=True)
-    onnx.add_argument("--img-size", type=int, default=None)
+    onnx.add_argument("--img-size", default=None,
+                      help="input side in px or WIDTHxHEIGHT (default: the weights' own)")
     onnx.add_argument("--opset", type=int, default=17)
     onnx.set_defaults(func=_export_onnx)
 

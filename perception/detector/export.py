@@ -19,6 +19,7 @@ import torch
 from torch import nn
 
 from perception.detector.decode import decode
+from perception.detector.input_size import parse_input_size, size_text
 from perception.detector.model import YOLOv3
 from perception.detector.weights import load_weights
 from perception.errors import InputError
@@ -37,18 +38,17 @@ class _Decoded(nn.Module):
                       self.model.config.xy_scale)
 
 
-def export_onnx(weights: str | os.PathLike, out: str | os.PathLike, img_size: int | None = None,
-                opset: int = 17) -> Path:
-    """Write an ONNX model for a weights file; returns the output path."""
+def export_onnx(weights: str | os.PathLike, out: str | os.PathLike,
+                img_size: int | str | tuple[int, int] | None = None, opset: int = 17) -> Path:
+    """Write an ONNX model for a weights file (at ``img_size``: a side, ``"WxH"`` or
+    ``(W, H)``; default the weights' own input); returns the output path."""
     try:
         import onnx
     except ImportError:
         raise InputError("ONNX export needs the optional packages: pip install onnx onnxruntime.") from None
     model, info = load_weights(weights)
-    size = int(img_size or model.input_size)
-    if size % 32:
-        raise InputError(f"--img-size {size}: must be a multiple of 32.")
-    wrapper = _Decoded(model.eval(), size).eval()
+    width, height = parse_input_size(img_size if img_size is not None else model.input_wh)
+    wrapper = _Decoded(model.eval(), width).eval()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".onnx", dir=out.parent)
@@ -57,13 +57,14 @@ def export_onnx(weights: str | os.PathLike, out: str | os.PathLike, img_size: in
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             torch.onnx.export(
-                wrapper, (torch.zeros(1, 3, size, size),), tmp, input_names=["images"],
+                wrapper, (torch.zeros(1, 3, height, width),), tmp, input_names=["images"],
                 output_names=["predictions"], opset_version=opset,
                 dynamic_axes={"images": {0: "batch"}, "predictions": {0: "batch"}}, dynamo=False,
             )
         proto = onnx.load(tmp)
         meta = {"config": model.config.name, "class_names": json.dumps(info["class_names"]),
-                "anchors": json.dumps(model.anchors_for(size).tolist()), "input_size": str(size)}
+                "anchors": json.dumps(model.anchors_for(width).tolist()),
+                "input_size": size_text(width, height)}
         for key, value in meta.items():
             entry = proto.metadata_props.add()
             entry.key, entry.value = key, value

@@ -2,9 +2,9 @@
 
 The layout it takes (what ``perception export onnx`` writes; see docs/plugins.md):
 
-- one input, ``(B, 3, S, S)`` float32 RGB in [0, 1], letterboxed to a square of side ``S``
-  (grey 114 padding, see letterbox.py); ``S`` is the input's static size or the metadata
-  entry ``input_size``, a multiple of 32;
+- one input, ``(B, 3, H, W)`` float32 RGB in [0, 1], letterboxed to ``W × H`` (grey 114
+  padding, see letterbox.py); the size is the input's static shape or the metadata entry
+  ``input_size`` (``416`` or ``512x384``), each side a multiple of 32;
 - one output (the first, if several), ``(B, N, 5 + C)`` float32 rows ``x1, y1, x2, y2,
   objectness, p_0 … p_{C-1}`` in input pixels, C ≥ 1 (class 0 person, 1 water_buffalo).
 
@@ -22,11 +22,12 @@ from pathlib import Path
 import numpy as np
 
 from perception.detector.detector import postprocess
+from perception.detector.input_size import parse_input_size
 from perception.detector.letterbox import letterbox, to_tensor_batch
 from perception.detector.nms import check_box_merge
 from perception.errors import InputError
 
-LAYOUT = ("input (B, 3, S, S) float32 RGB in [0, 1], letterboxed; output (B, N, 5 + C) rows "
+LAYOUT = ("input (B, 3, H, W) float32 RGB in [0, 1], letterboxed; output (B, N, 5 + C) rows "
           "x1, y1, x2, y2, objectness, class probabilities in input pixels")
 
 
@@ -57,11 +58,11 @@ class OnnxDetector:
         shape = list(inputs[0].shape)
         if len(shape) != 4 or shape[1] != 3 or "float" not in inputs[0].type:
             self._refuse(f"its input {inputs[0].name!r} is {inputs[0].type} {shape}, not a float "
-                         "tensor (B, 3, S, S)")
-        self.input_size = _input_size(shape, meta, self)
+                         "tensor (B, 3, H, W)")
+        self.input_size, self.input_height = _input_size(shape, meta, self)
         self._input = inputs[0].name
         self._output = outputs[0].name
-        probe = self._run(np.zeros((1, 3, self.input_size, self.input_size), np.float32))
+        probe = self._run(np.zeros((1, 3, self.input_height, self.input_size), np.float32))
         if probe.ndim != 3 or probe.shape[0] != 1 or probe.shape[2] < 6:
             self._refuse(f"its output {self._output!r} has shape {list(probe.shape)} for one "
                          "image; expected (1, N, 5 + C) with C >= 1")
@@ -77,7 +78,7 @@ class OnnxDetector:
 
     def detect(self, image: np.ndarray) -> np.ndarray:
         """Detect in one RGB uint8 ``(H, W, 3)`` image; ``(N, 6)`` float32."""
-        boxed, info = letterbox(np.asarray(image), self.input_size)
+        boxed, info = letterbox(np.asarray(image), (self.input_size, self.input_height))
         pred = self._run(to_tensor_batch([boxed]))[0].astype(np.float32, copy=False)
         return postprocess(pred, info, self.conf_threshold, self.nms_iou, self.max_detections,
                            self.box_merge)
@@ -103,16 +104,16 @@ def _open(path: Path, threads: int):
                          f"({first})") from None
 
 
-def _input_size(shape: list, meta: dict, det: OnnxDetector) -> int:
+def _input_size(shape: list, meta: dict, det: OnnxDetector) -> tuple[int, int]:
+    """The input ``(width, height)``: the static shape's, else the metadata's."""
     h, w = shape[2], shape[3]
-    if isinstance(h, int) and isinstance(w, int):
-        size = h if h == w else -1
-    else:
+    if not (isinstance(h, int) and isinstance(w, int)):
         try:
-            size = int(meta.get("input_size", ""))
-        except ValueError:
-            det._refuse("its input size is dynamic and the metadata has no 'input_size'")
-    if size <= 0 or size % 32:
-        det._refuse(f"its input is {h}x{w}; it must be square with a side that is a multiple "
+            w, h = parse_input_size(meta.get("input_size", ""), "input_size")
+        except InputError:
+            det._refuse("its input size is dynamic and the metadata has no valid 'input_size' "
+                        "(a side or WIDTHxHEIGHT)")
+    if h <= 0 or w <= 0 or h % 32 or w % 32:
+        det._refuse(f"its input is {w}x{h} (width x height); each side must be a multiple "
                     "of 32")
-    return int(size)
+    return int(w), int(h)

@@ -43,9 +43,10 @@ def test_the_exported_model_matches_the_network_it_came_from(exported):
     det = Detector.from_weights(WEIGHTS, threads=1)
     onnx_det = OnnxDetector(exported, threads=1)
     assert onnx_det.input_size == det.input_size and onnx_det.num_classes == 2
+    assert onnx_det.input_height == det.input_height
     import torch
 
-    batch = to_tensor_batch([letterbox(_image(), det.input_size)[0]])
+    batch = to_tensor_batch([letterbox(_image(), (det.input_size, det.input_height))[0]])
     ref = det.raw(torch.from_numpy(batch)).numpy()[0]
     got = onnx_det._run(batch)[0]
     assert np.abs(got[:, :4] - ref[:, :4]).max() < 0.05  # px, input pixels
@@ -80,9 +81,9 @@ def _model(path: Path, in_shape, out_shape, op: str = "Identity") -> Path:
 
 @pytest.mark.parametrize("in_shape, out_shape, words", [
     ([1, 3, 64, 64], [1, 3, 64, 64], ["output 'y' has shape [1, 3, 64, 64]", "(1, N, 5 + C)"]),
-    ([1, 1, 64, 64], [1, 1, 64, 64], ["input 'x'", "(B, 3, S, S)"]),
-    ([1, 3, 48, 64], [1, 3, 48, 64], ["48x64", "square"]),
-    ([1, 3, 64, 5], [1, 3, 64, 5], ["square"]),
+    ([1, 1, 64, 64], [1, 1, 64, 64], ["input 'x'", "(B, 3, H, W)"]),
+    ([1, 3, 48, 64], [1, 3, 48, 64], ["64x48", "multiple of 32"]),
+    ([1, 3, 64, 5], [1, 3, 64, 5], ["5x64", "multiple of 32"]),
 ])
 def test_other_layouts_are_refused(tmp_path, in_shape, out_shape, words):
     path = _model(tmp_path / "other.onnx", in_shape, out_shape)
@@ -100,3 +101,26 @@ def test_a_file_that_is_not_onnx_is_refused(tmp_path):
         OnnxDetector(junk)
     with pytest.raises(InputError, match="no such file"):
         OnnxDetector(tmp_path / "missing.onnx")
+
+
+def test_a_4_3_model_exports_and_runs_at_its_shape(tmp_path):
+    """Weights trained at 128x96 export at that shape; the ONNX detector letterboxes to it."""
+    import torch
+
+    from perception.detector import build_model
+    from perception.detector.weights import save_weights
+
+    torch.manual_seed(0)
+    model = build_model("yolov3-paddy-lite", input_size=128, input_height=96).eval()
+    save_weights(model, tmp_path / "rect.pt", ["person", "water_buffalo"])
+    path = export_onnx(tmp_path / "rect.pt", tmp_path / "rect.onnx")
+    det = Detector.from_weights(tmp_path / "rect.pt", threads=1)
+    onnx_det = OnnxDetector(path, threads=1)
+    assert (onnx_det.input_size, onnx_det.input_height) == (128, 96)
+    meta = onnx.load(str(path)).metadata_props
+    assert {p.key: p.value for p in meta}["input_size"] == "128x96"
+    batch = to_tensor_batch([letterbox(_image(), (128, 96))[0]])
+    ref = det.raw(torch.from_numpy(batch)).numpy()[0]
+    got = onnx_det._run(batch)[0]
+    assert got.shape == ref.shape == (3 * (4 * 3 + 8 * 6), 7)
+    assert np.abs(got[:, 4:] - ref[:, 4:]).max() < 1e-4
