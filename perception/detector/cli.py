@@ -15,7 +15,9 @@ from perception.detector.configs import CONFIGS, DEFAULT_CONFIG
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this package's sub-commands to ``perception``."""
     tr = subparsers.add_parser("train", help="train a detector with the paper's recipe")
-    tr.add_argument("--data", required=True, help="dataset folder (dataset.yaml, images/, labels/ or voc/)")
+    tr.add_argument("--data", required=True, action="append",
+                    help="dataset folder (dataset.yaml, images/, labels/ or voc/); repeat to "
+                         "train on several as one")
     tr.add_argument("--config", default=DEFAULT_CONFIG, choices=sorted(CONFIGS))
     tr.add_argument("--out", required=True, help="output folder (best.pt, last.pt, history.csv, loss.png)")
     tr.add_argument("--epochs", type=int, default=50, help="maximum epochs (early stopping ends sooner)")
@@ -83,7 +85,7 @@ def _train(args: argparse.Namespace) -> int:
                          obj_target=args.obj_target, ema=args.ema, schedule=args.schedule,
                          mosaic=args.mosaic, affine=args.affine, hsv=args.hsv)
     summary = train(
-        args.data, args.config, args.out, epochs=args.epochs, batch_size=args.batch_size,
+        args.data[0] if len(args.data) == 1 else args.data, args.config, args.out, epochs=args.epochs, batch_size=args.batch_size,
         img_size=args.img_size, lr=args.lr, workers=args.workers, max_images=args.max_images,
         max_batches=args.max_batches, init=args.init, anchors=args.anchors, threads=args.threads,
         precision=args.precision, split_block=args.split_block, recipe=recipe,

@@ -90,6 +90,25 @@ def read_dataset(root: str | Path) -> DatasetSpec:
     return DatasetSpec(root, tuple(names), float(split), seed, tuple(samples))
 
 
+def read_datasets(roots: str | Path | list[str | Path] | tuple[str | Path, ...]) -> DatasetSpec:
+    """One dataset, or several read as one: their samples in the order given (each folder's
+    in file-name order), the first folder's ``split`` and ``seed``. Every folder must name
+    the same classes in the same order."""
+    if isinstance(roots, str | Path):
+        return read_dataset(roots)
+    specs = [read_dataset(r) for r in roots]
+    if not specs:
+        raise InputError("--data: no dataset folder given.")
+    for spec in specs[1:]:
+        if spec.names != specs[0].names:
+            raise InputError(f"{spec.root / 'dataset.yaml'}: field 'names' is {list(spec.names)}, "
+                             f"but {specs[0].root / 'dataset.yaml'} has {list(specs[0].names)}; "
+                             "datasets trained together must name the same classes in order.")
+    first = specs[0]
+    samples = tuple(s for spec in specs for s in spec.samples)
+    return DatasetSpec(first.root, first.names, first.split, first.seed, samples)
+
+
 def read_yolo_labels(path: Path, width: int, height: int, num_classes: int) -> np.ndarray:
     """YOLO txt → ``(N, 5)`` ``class, x1, y1, x2, y2`` in pixels of a ``width × height`` image."""
     rows = []

@@ -22,7 +22,7 @@ from tqdm import tqdm
 
 from perception.detector.anchors import kmeans_anchors, split_by_scale
 from perception.detector.configs import get_config
-from perception.detector.datasets import letterboxed_sizes, read_dataset, split_samples
+from perception.detector.datasets import letterboxed_sizes, read_datasets, split_samples
 from perception.detector.detector import check_precision
 from perception.detector.ema import ModelEMA
 from perception.detector.history import plot_losses, write_csv
@@ -145,7 +145,7 @@ def _val_metrics(model: YOLOv3, samples, names, size: tuple[int, int], precision
 
 
 def train(
-    data_dir: str | Path,
+    data_dir: str | Path | list[str | Path],
     config: str = "yolov3-paddy-lite",
     out_dir: str | Path = "runs/detector",
     *,
@@ -171,7 +171,9 @@ def train(
     """Train a detector; returns the summary also written to ``out_dir/summary.json``.
 
     Args:
-        data_dir: dataset folder (see datasets.py). config: a name in ``CONFIGS``.
+        data_dir: dataset folder (see datasets.py), or a list of them trained as one (the
+            first one's split and seed; see :func:`datasets.read_datasets`).
+        config: a name in ``CONFIGS``.
         out_dir: where every output goes (created). epochs: maximum epochs.
         batch_size: images per step (the paper: 2; on 2 CPU cores 2 and 8 give the same
             images per second, and 2 takes more steps per epoch).
@@ -215,7 +217,7 @@ def train(
     out = Path(out_dir)
     paths = {"weights": out / "best.pt", "checkpoint": out / "last.pt", "csv": out / "history.csv",
              "png": out / "loss.png", "summary": out / "summary.json"}
-    spec = read_dataset(data_dir)
+    spec = read_datasets(data_dir)
     if len(spec.names) != cfg.num_classes:
         raise InputError(f"{spec.root / 'dataset.yaml'}: field 'names' has {len(spec.names)} classes; "
                          f"config {cfg.name!r} predicts {cfg.num_classes}.")

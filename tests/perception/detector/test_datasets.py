@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pytest
 
-from perception.detector.datasets import load_sample, read_dataset, split_samples
+from perception.detector.datasets import load_sample, read_dataset, read_datasets, split_samples
 from perception.detector.train_data import DetectionDataset, collate
 from perception.errors import InputError
 
@@ -72,3 +74,19 @@ def test_dataset_errors_name_the_file(tmp_path) -> None:
     (tmp_path / "dataset.yaml").write_text("names: [person, water_buffalo]\n")
     with pytest.raises(InputError, match="images"):
         read_dataset(tmp_path)
+
+
+def test_several_datasets_read_as_one(dataset_factory, tmp_path) -> None:
+    a, b = dataset_factory(4, seed=1), dataset_factory(6, seed=2)
+    merged = read_datasets([a, b])
+    assert [s.image for s in merged.samples] == [
+        *[s.image for s in read_dataset(a).samples], *[s.image for s in read_dataset(b).samples]]
+    assert merged.seed == read_dataset(a).seed and merged.root == a
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "dataset.yaml").write_text("names: [water_buffalo, person]\n")
+    (other / "images").mkdir()
+    shutil.copy(b / "images" / "img000.png", other / "images" / "img000.png")
+    (other / "labels").mkdir()
+    with pytest.raises(InputError, match="field 'names'.*same classes"):
+        read_datasets([a, other])
