@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from paddysim.encoder_card import write_encoder_card
+from paddysim.sim43_card import write_43_card
 from paddysim.sim_card import write_sim_card
 
 BIN = Path(sys.executable).parent
@@ -57,6 +58,12 @@ REID_HELDOUT_IMAGES, REID_HELDOUT_SEED = 720, 5021
 REID_EPOCHS, REID_LR = "10", "3e-4"
 IDENTITY_SCENES = ("identity_crew_row,identity_herd,identity_cross_return,"
                    "identity_hidden_by_buffalo,two_farmers_overlap")
+# The 4:3 stage (#14, 2026-12-17): the sim-recipe file fine-tuned at 512x384 (a 640x480
+# frame fills the input: no letterbox padding, each object 1.23x the pixels of 416) on two
+# fresh pools at 3 frames per episode, read as one; 560 steps of 8 images an epoch (a new
+# random fifth-of-the-pool each epoch, so no image is seen more than about 3 times).
+POOL43_IMAGES, POOL43_SEEDS = 4800, (12, 13)
+SIZE43, EPOCHS43, STEPS43, LR43 = "512x384", 6, 560, "5e-4"
 AB_ROWS: dict[str, list[str]] = {
     "sim": ["--recipe", "sim"],
     "paper": ["--recipe", "paper"],
@@ -116,6 +123,23 @@ def steps(data: Path) -> dict[str, list[str]]:
                                    str(data / "yolov3-paddy-lite-d" / "best.pt"),
                                    str(data / "yolov3-paddy-lite-sim" / "best.pt")),
     }
+    pools43 = [f"pool-{seed}" for seed in POOL43_SEEDS]
+    stage43 = {
+        "data-12": dataset(POOL43_IMAGES, pools43[0], POOL43_SEEDS[0], 3),
+        "data-13": [*dataset(POOL43_IMAGES, pools43[1], POOL43_SEEDS[1], 3), "--format", "yolo"],
+        "paddy-lite-43": [pc, "train", *[a for p in pools43 for a in ("--data", str(data / p))],
+                          "--out", str(data / "yolov3-paddy-lite-43"), "--recipe", "sim",
+                          "--epochs", str(EPOCHS43), "--max-batches", str(STEPS43),
+                          "--val-images", "300", "--config", "yolov3-paddy-lite",
+                          "--split-block", "3", "--batch-size", str(BATCH), "--img-size",
+                          SIZE43, "--precision", _precision(), "--lr", LR43, "--init",
+                          str(data / "yolov3-paddy-lite-sim" / "best.pt"), "--quiet"],
+        "heldout-3-eval-43": evaluate("heldout-3-eval-43.json", "heldout-3",
+                                      str(data / "yolov3-paddy-lite-sim" / "best.pt"),
+                                      str(data / "yolov3-paddy-lite-43" / "best.pt")),
+    }
+    sim_steps.update(stage43)
+
     def reid_dataset(images: int, out: str, seed: int) -> list[str]:
         return [*dataset(images, out, seed, 12), "--crops", "--lookalikes"]
 
@@ -370,6 +394,8 @@ def main(argv: list[str] | None = None) -> int:
             _card_detector(name, data, out, log)
     if (data / "yolov3-paddy-lite-sim" / "summary.json").exists() and "paddy-lite-sim" in log:
         write_sim_card(data, out, log, SIM_IMAGES)
+    if "paddy-lite-43" in log:  # the 4:3 stage ships over the 416 px file
+        write_43_card(data, out, log)
     if (data / "encoder-lookalike" / "metrics.json").exists() and "encoder-lookalike" in log:
         write_encoder_card(data, out, log)
     elif (data / "encoder" / "metrics.json").exists():
