@@ -37,7 +37,10 @@ def write_43_card(data: Path, out: Path, log: dict) -> bool:
     summary = json.loads((stage / "summary.json").read_text())
     card = out / "yolov3-paddy-lite.md"
     text = card.read_text()
-    before = text.split(MARKER, 1)[1] if MARKER in text else text
+    if MARKER in text:
+        before = text.split(MARKER, 1)[1]
+    else:  # the 416 px file's own card, less its title
+        before = text.split("\n", 2)[2] if text.startswith("# ") else text
     shutil.copyfile(stage / "best.pt", out / "yolov3-paddy-lite.pt")
     shutil.copyfile(stage / "loss.png", out / "yolov3-paddy-lite-loss.png")
     best = summary["best_val_metrics"]
@@ -54,7 +57,8 @@ def write_43_card(data: Path, out: Path, log: dict) -> bool:
         f"- **Data**: {pools or 'two pools of fresh scenes (seeds 12 and 13)'}: 9,600 images "
         "of 3,200 randomised scenes, 3 frames each, read as one; validation on 300 images of "
         "whole scenes (`--split-block 3`). Each epoch is 560 steps of 8 images drawn afresh "
-        "from the pool, so no image is seen more than about 3 times.",
+        "from the pool (`--max-batches 560`): over the run each training image is drawn about "
+        "3 times on average (mosaic adds three partner images to half the draws).",
         f"- **Epochs**: {summary['epochs_run']} of {summary['max_epochs']} (cosine over all, "
         f"300 warm-up steps), best epoch {summary['best_epoch']} by validation AP50 + strict "
         f"mIoU ({best.get('AP50', 0):.3f} / {best.get('mIoU', 0):.3f}, matched "
