@@ -64,6 +64,7 @@ IDENTITY_SCENES = ("identity_crew_row,identity_herd,identity_cross_return,"
 # random fifth-of-the-pool each epoch, so no image is seen more than about 3 times).
 POOL43_IMAGES, POOL43_SEEDS = 4800, (12, 13)
 SIZE43, EPOCHS43, STEPS43, LR43 = "512x384", 6, 560, "5e-4"
+HELDOUT4_SEED = 5002
 AB_ROWS: dict[str, list[str]] = {
     "sim": ["--recipe", "sim"],
     "paper": ["--recipe", "paper"],
@@ -135,6 +136,11 @@ def steps(data: Path) -> dict[str, list[str]]:
                           SIZE43, "--precision", _precision(), "--lr", LR43, "--init",
                           str(data / "yolov3-paddy-lite-sim" / "best.pt"), "--quiet"],
         "heldout-3-eval-43": evaluate("heldout-3-eval-43.json", "heldout-3",
+                                      str(data / "yolov3-paddy-lite-sim" / "best.pt"),
+                                      str(data / "yolov3-paddy-lite-43" / "best.pt")),
+        # a second unseen seed: how much a band's AP50 moves from one 300-image set to another
+        "heldout-4": [*dataset(HELDOUT3_IMAGES, "heldout-4", HELDOUT4_SEED, 5), "--format", "yolo"],
+        "heldout-4-eval-43": evaluate("heldout-4-eval-43.json", "heldout-4",
                                       str(data / "yolov3-paddy-lite-sim" / "best.pt"),
                                       str(data / "yolov3-paddy-lite-43" / "best.pt")),
     }

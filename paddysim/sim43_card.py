@@ -76,6 +76,16 @@ def write_43_card(data: Path, out: Path, log: dict) -> bool:
                   "", f"`{command}`", "", *_EVAL_HEAD,
                   _eval_row("the 416 px file (below)", res[0]),
                   _eval_row(f"**this file ({w}×{h})**", res[-1]), ""]
+    second = data / "heldout-4-eval-43.json"
+    if second.exists():
+        res = json.loads(second.read_text())["results"]
+        command = log.get("heldout-4-eval-43", {}).get("command", "make models --step "
+                                                                 "heldout-4-eval-43")
+        lines += [f"A second held-out set ({res[0]['images']} images, seed 5002, "
+                  f"`{log.get('heldout-4', {}).get('command', 'make models --step heldout-4')}`): "
+                  f"`{command}`", "", *_EVAL_HEAD,
+                  _eval_row("the 416 px file (below)", res[0]),
+                  _eval_row(f"**this file ({w}×{h})**", res[-1]), ""]
     notes = data / "sim43-card-notes.md"  # findings measured beside the chain
     if notes.exists():
         lines += [notes.read_text().strip(), ""]
