@@ -100,3 +100,25 @@ def write_encoder_card(data: Path, out: Path, log: dict) -> None:
     lines += ["Remake: `make models` (steps `reid-heldout`, `reid-data`, `encoder-lookalike`, "
               "`encoder-eval`, `encoder-loop-*`).", ""]
     (out / "encoder.md").write_text("\n".join(lines))
+
+
+def write_first_encoder_card(data: Path, out: Path, log: dict) -> None:
+    """The card of the first encoder (`make models`' ``encoder`` step, before the look-alike
+    fine-tuning): its data, training and held-out rank-1."""
+    metrics = json.loads((data / "encoder" / "metrics.json").read_text())
+    shutil.copyfile(data / "encoder" / "encoder.pt", out / "encoder.pt")
+    lines = [
+        "# Model card: `encoder.pt` (deep SORT appearance descriptor)", "",
+        f"- **Data**: identity crops from `{log['data']['command']}` (one identity = one actor "
+        "in one episode, many views).",
+        f"- **Training**: `{log['encoder']['command']}`; wall time "
+        f"{log['encoder']['wall_s'] / 60:.1f} min on 2 CPU cores.",
+        f"- **Re-identification rank-1 on {metrics.get('held_out_identities')} held-out "
+        f"identities**: {metrics.get('rank1_held_out')}",
+        f"- **Loss per epoch**: {[round(x, 3) for x in metrics.get('loss_per_epoch', [])]}",
+        "",
+        "Remake: `make models`.", "",
+    ]
+    appendix = data / "encoder-appendix.md"  # the tracking comparison, when it was measured
+    text = "\n".join(lines) + (appendix.read_text() if appendix.exists() else "")
+    (out / "encoder.md").write_text(text)

@@ -20,7 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from paddysim.encoder_card import write_encoder_card
+from paddysim.encoder_card import write_encoder_card, write_first_encoder_card
 from paddysim.sim43_card import write_43_card
 from paddysim.sim_card import write_sim_card
 
@@ -60,8 +60,8 @@ IDENTITY_SCENES = ("identity_crew_row,identity_herd,identity_cross_return,"
                    "identity_hidden_by_buffalo,two_farmers_overlap")
 # The 4:3 stage (#14, 2026-12-17): the sim-recipe file fine-tuned at 512x384 (a 640x480
 # frame fills the input: no letterbox padding, each object 1.23x the pixels of 416) on two
-# fresh pools at 3 frames per episode, read as one; 560 steps of 8 images an epoch (a new
-# random fifth-of-the-pool each epoch, so no image is seen more than about 3 times).
+# fresh pools at 3 frames per episode, read as one; 560 steps of 8 images an epoch (about
+# half the pool, drawn afresh each epoch: each image about 3 times over the run).
 POOL43_IMAGES, POOL43_SEEDS = 4800, (12, 13)
 SIZE43, EPOCHS43, STEPS43, LR43 = "512x384", 6, 560, "5e-4"
 HELDOUT4_SEED = 5002
@@ -357,26 +357,6 @@ def table3_lines(table: dict, log: dict) -> list[str]:
     return lines
 
 
-def _card_encoder(data: Path, out: Path, log: dict) -> None:
-    metrics = json.loads((data / "encoder" / "metrics.json").read_text())
-    shutil.copyfile(data / "encoder" / "encoder.pt", out / "encoder.pt")
-    lines = [
-        "# Model card: `encoder.pt` (deep SORT appearance descriptor)", "",
-        f"- **Data**: identity crops from `{log['data']['command']}` (one identity = one actor "
-        "in one episode, many views).",
-        f"- **Training**: `{log['encoder']['command']}`; wall time "
-        f"{log['encoder']['wall_s'] / 60:.1f} min on 2 CPU cores.",
-        f"- **Re-identification rank-1 on {metrics.get('held_out_identities')} held-out "
-        f"identities**: {metrics.get('rank1_held_out')}",
-        f"- **Loss per epoch**: {[round(x, 3) for x in metrics.get('loss_per_epoch', [])]}",
-        "",
-        "Remake: `make models`.", "",
-    ]
-    appendix = data / "encoder-appendix.md"  # the tracking comparison, when it was measured
-    text = "\n".join(lines) + (appendix.read_text() if appendix.exists() else "")
-    (out / "encoder.md").write_text(text)
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m paddysim.models", description=__doc__)
     ap.add_argument("--data", default="data")
@@ -405,7 +385,7 @@ def main(argv: list[str] | None = None) -> int:
     if (data / "encoder-lookalike" / "metrics.json").exists() and "encoder-lookalike" in log:
         write_encoder_card(data, out, log)
     elif (data / "encoder" / "metrics.json").exists():
-        _card_encoder(data, out, log)
+        write_first_encoder_card(data, out, log)
     return 0
 
 

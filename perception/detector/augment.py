@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from perception.detector.input_size import as_wh
 from perception.detector.letterbox import PAD_VALUE
 
 
@@ -114,7 +115,7 @@ def mosaic(images: list[np.ndarray], boxes: list[np.ndarray], size: int | tuple[
     around a centre drawn in the middle 40 % of the canvas, touching the centre with its
     inner corner; each is first scaled to a random 50–100 % of the letterbox scale.
     """
-    cw, ch = (int(size), int(size)) if np.ndim(size) == 0 else (int(size[0]), int(size[1]))
+    cw, ch = as_wh(size)
     canvas = np.full((ch, cw, 3), PAD_VALUE, dtype=np.uint8)
     xc, yc = (int(v) for v in rng.uniform((0.3 * cw, 0.3 * ch), (0.7 * cw, 0.7 * ch)))
     out = []

@@ -85,7 +85,7 @@ def _train(args: argparse.Namespace) -> int:
                          obj_target=args.obj_target, ema=args.ema, schedule=args.schedule,
                          mosaic=args.mosaic, affine=args.affine, hsv=args.hsv)
     summary = train(
-        args.data[0] if len(args.data) == 1 else args.data, args.config, args.out, epochs=args.epochs, batch_size=args.batch_size,
+        args.data, args.config, args.out, epochs=args.epochs, batch_size=args.batch_size,
         img_size=args.img_size, lr=args.lr, workers=args.workers, max_images=args.max_images,
         max_batches=args.max_batches, init=args.init, anchors=args.anchors, threads=args.threads,
         precision=args.precision, split_block=args.split_block, recipe=recipe,

@@ -91,7 +91,7 @@ def evaluate(detector, data_dir: str, max_images: int | None = None) -> dict:
     arrays, times = collect(detector, data_dir, max_images)
     ms = time_per_image(detector, data_dir)
     return {"config": detector.config_name, "precision": detector.precision,
-            "input_size": [detector.input_size, getattr(detector, "input_height", detector.input_size)],
+            "input_size": [detector.input_size, detector.input_height],
             "images": len(times),
             "ms_per_image": round(ms, 2), "fps": round(1000 / ms, 2),
             **score(arrays, tuple(detector.class_names))}

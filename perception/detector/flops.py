@@ -24,13 +24,13 @@ def conv_macs(model: nn.Module, size: int | tuple[int, int]) -> int:
         per_pixel = (module.in_channels // module.groups) * kh * kw
         total += int(output[0].numel()) * per_pixel
 
+    width, height = as_wh(size)
     handles = [m.register_forward_hook(hook) for m in model.modules() if isinstance(m, nn.Conv2d)]
     was_training = model.training
     model.eval()
     try:
         with torch.inference_mode():
-            w, h = as_wh(size)
-            model(torch.zeros(1, 3, h, w))
+            model(torch.zeros(1, 3, height, width))
     finally:
         for h in handles:
             h.remove()

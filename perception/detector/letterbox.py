@@ -12,6 +12,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from perception.detector.input_size import as_wh
+
 PAD_VALUE = 114
 
 
@@ -35,7 +37,7 @@ def letterbox(image: np.ndarray, size: int | tuple[int, int]) -> tuple[np.ndarra
     """
     if image.ndim != 3 or image.shape[2] != 3 or image.shape[0] == 0 or image.shape[1] == 0:
         raise ValueError(f"expected an (H, W, 3) RGB image, got shape {image.shape}")
-    out_w, out_h = (int(size), int(size)) if np.ndim(size) == 0 else (int(size[0]), int(size[1]))
+    out_w, out_h = as_wh(size)
     h, w = image.shape[:2]
     r = min(out_h / h, out_w / w)
     nw, nh = max(1, int(round(w * r))), max(1, int(round(h * r)))

@@ -35,36 +35,36 @@ def test_hflip_mirrors_boxes() -> None:
     assert np.allclose(_pixel_box(out), flipped[0, 1:])
 
 
-def test_mosaic_boxes_label_their_pixels_and_cut_boxes_are_clipped() -> None:
-    rng = np.random.default_rng(0)
+def _four_white_boxes() -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Four 128×96 black images, each with one white box, and their labels."""
     images, boxes = [], []
     for k in range(4):
         img = np.zeros((96, 128, 3), np.uint8)
         img[20:70, 30 + 10 * k:60 + 10 * k] = 255
         images.append(img)
         boxes.append(np.array([[k % 2, 30 + 10 * k, 20, 60 + 10 * k, 70]], np.float32))
-    canvas, merged = mosaic(images, boxes, 160, rng, 0.3)
-    assert canvas.shape == (160, 160, 3) and len(merged) >= 1
+    return images, boxes
+
+
+def _assert_boxes_cover_white(canvas: np.ndarray, merged: np.ndarray, w: int, h: int) -> None:
     for _, x1, y1, x2, y2 in merged:
-        assert 0 <= x1 < x2 <= 160 and 0 <= y1 < y2 <= 160
+        assert 0 <= x1 < x2 <= w and 0 <= y1 < y2 <= h
         patch = canvas[int(np.ceil(y1)):int(y2), int(np.ceil(x1)):int(x2), 0]
         assert patch.size and patch.mean() > 200  # the box covers white pixels
 
 
+def test_mosaic_boxes_label_their_pixels_and_cut_boxes_are_clipped() -> None:
+    images, boxes = _four_white_boxes()
+    canvas, merged = mosaic(images, boxes, 160, np.random.default_rng(0), 0.3)
+    assert canvas.shape == (160, 160, 3) and len(merged) >= 1
+    _assert_boxes_cover_white(canvas, merged, 160, 160)
+
+
 def test_mosaic_on_a_4_3_canvas() -> None:
-    rng = np.random.default_rng(3)
-    images, boxes = [], []
-    for k in range(4):
-        img = np.zeros((96, 128, 3), np.uint8)
-        img[20:70, 30 + 10 * k:60 + 10 * k] = 255
-        images.append(img)
-        boxes.append(np.array([[k % 2, 30 + 10 * k, 20, 60 + 10 * k, 70]], np.float32))
-    canvas, merged = mosaic(images, boxes, (192, 128), rng, 0.3)
+    images, boxes = _four_white_boxes()
+    canvas, merged = mosaic(images, boxes, (192, 128), np.random.default_rng(3), 0.3)
     assert canvas.shape == (128, 192, 3) and len(merged) >= 1
-    for _, x1, y1, x2, y2 in merged:
-        assert 0 <= x1 < x2 <= 192 and 0 <= y1 < y2 <= 128
-        patch = canvas[int(np.ceil(y1)):int(y2), int(np.ceil(x1)):int(x2), 0]
-        assert patch.size and patch.mean() > 200
+    _assert_boxes_cover_white(canvas, merged, 192, 128)
     # a square canvas given as (S, S) draws the same as one given as S
     a = mosaic(images, boxes, 160, np.random.default_rng(5), 0.3)
     b = mosaic(images, boxes, (160, 160), np.random.default_rng(5), 0.3)
