@@ -57,7 +57,9 @@ class Darknet53(nn.Module):
 
     def __init__(self, config: DetectorConfig) -> None:
         super().__init__()
-        widths = [config.channels(c) for c in DARKNET53_WIDTHS]
+        # the stride-16 and stride-32 stages (the last two) take the config's deep width
+        widths = ([config.channels(c) for c in DARKNET53_WIDTHS[:4]]
+                  + [config.deep_channels(c) for c in DARKNET53_WIDTHS[4:]])
         blocks = config.stage_blocks()
         self.stem = ConvBNLeaky(3, widths[0], 3)
         self.stages = nn.ModuleList(

@@ -13,6 +13,9 @@ back), so that a reader sees how much of a difference is noise, and
 models share the backbone, so the ratio of wall times lands near the ratio of FLOPs.
 Where the CPU has native bfloat16 (AMX / AVX512-BF16), ``bf16`` repeats the timing with the
 network in bfloat16, as ``Detector(precision="bf16")`` runs it.
+``ratio_wide_over_lite`` times ``yolov3-paddy-lite-wide`` in alternation with the lite
+model (network quartiles per round, and end to end on a 640×480 frame): the capacity
+lever's price.
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ from perception.detector.model import YOLOv3, build_model
 from perception.fileio import write_text_atomic
 
 PAIRS = {"full": ("yolov3-paddy", "yolov3"), "lite": ("yolov3-paddy-lite", "yolov3-lite")}
+#: The capacity lever, timed in alternation with the lite model it widens.
+WIDE_PAIR = ("yolov3-paddy-lite-wide", "yolov3-paddy-lite")
 DEFAULT_REPEATS = {"full": 15, "lite": 40}
 THREADS = 2
 WARMUP = 3
@@ -114,6 +119,11 @@ def benchmark(size: int | tuple[int, int] = 416, repeats: int | None = None,
     for c, m in ms_by_config.items():
         configs[c]["ms_per_frame"] = round(m, 2)
         configs[c]["fps"] = round(1000.0 / m, 1)
+    wide_ms, lite_alt_ms = _time_rounds([_runner(_model(c, size), size) for c in WIDE_PAIR],
+                                        repeats or DEFAULT_REPEATS["lite"])
+    configs[WIDE_PAIR[0]]["ms_per_frame"] = round(statistics.median(wide_ms), 2)
+    configs[WIDE_PAIR[0]]["fps"] = round(1000.0 / statistics.median(wide_ms), 1)
+    wide_rounds = _quartiles([w / n for w, n in zip(wide_ms, lite_alt_ms, strict=True)])
     flop_ratios = {w: round(configs[s]["gflops"] / configs[i]["gflops"], 3) for w, (i, s) in PAIRS.items()}
     bf16 = None
     if bf16_supported():
@@ -123,7 +133,9 @@ def benchmark(size: int | tuple[int, int] = 416, repeats: int | None = None,
     # end to end (letterbox a 640×480 frame, network, decode, threshold, NMS) for the default
     det = Detector(_model("yolov3-paddy-lite", size))
     frame = np.random.default_rng(0).integers(0, 255, (480, 640, 3), dtype=np.uint8)
-    e2e = _time_pair([lambda: det.detect(frame)], repeats or DEFAULT_REPEATS["lite"])[0]
+    det_wide = Detector(_model(WIDE_PAIR[0], size))
+    e2e, e2e_wide = _time_pair([lambda: det.detect(frame), lambda: det_wide.detect(frame)],
+                               repeats or DEFAULT_REPEATS["lite"])
     if bf16 is not None:
         det16 = Detector(_model("yolov3-paddy-lite", size), precision="bf16")
         bf16["e2e_ms_per_frame_640x480"] = {"yolov3-paddy-lite": round(
@@ -137,10 +149,14 @@ def benchmark(size: int | tuple[int, int] = 416, repeats: int | None = None,
         "ratio_rounds": rounds,
         "gflops_ratio_improved_over_standard": flop_ratios,
         "bf16": bf16,
-        "e2e_ms_per_frame_640x480": {"yolov3-paddy-lite": round(e2e, 2)},
+        "e2e_ms_per_frame_640x480": {"yolov3-paddy-lite": round(e2e, 2),
+                                     WIDE_PAIR[0]: round(e2e_wide, 2)},
+        # wide ms / lite ms per round (> 1: the wide model is slower), and the end-to-end ratio
+        "ratio_wide_over_lite": {"network": wide_rounds,
+                                 "e2e": round(e2e_wide / e2e, 3)},
         "goals": {"ratio_full_ge_1.30": ratios["full"] >= 1.30, "ratio_lite_ge_1.30": ratios["lite"] >= 1.30,
                   "lite_fps_ge_30": lite_ms <= 1000.0 / 30.0,
-                  "lite_e2e_le_25ms": e2e <= 25.0},
+                  "lite_e2e_le_25ms": e2e <= 25.0, "wide_e2e_le_25ms": e2e_wide <= 25.0},
     }
 
 

@@ -40,6 +40,9 @@ class DetectorConfig:
         name: registry name (``yolov3-paddy`` ...).
         head: ``improved`` (the paper's 2 scales, one upsample) or ``standard`` (YOLOv3's 3).
         width: channel multiplier applied to every convolution (1.0 = Darknet-53).
+        deep_width: channel multiplier for the stride-16 and stride-32 backbone stages and
+            the whole head, where the maps are small and channels cost little time on a
+            CPU (None: ``width``). The stem and the stride-2/4/8 stages keep ``width``.
         depth: multiplier on the residual blocks per stage (1.0 = 23 blocks).
         input_size: default square input side in pixels (any multiple of 32 works).
         num_classes: number of classes C (the paper: 2).
@@ -56,6 +59,7 @@ class DetectorConfig:
     num_classes: int = 2
     anchors: tuple[tuple[tuple[float, float], ...], ...] = field(default=PADDY_ANCHORS)
     xy_scale: float = 1.0
+    deep_width: float | None = None
 
     @property
     def num_scales(self) -> int:
@@ -65,6 +69,11 @@ class DetectorConfig:
     def channels(self, base: int) -> int:
         """Scale a full-width channel count by ``width``, rounded to a multiple of 8 (≥ 8)."""
         return max(8, int(round(base * self.width / 8.0)) * 8)
+
+    def deep_channels(self, base: int) -> int:
+        """Like :meth:`channels` at ``deep_width`` (the stride-16/32 stages and the head)."""
+        scale = self.width if self.deep_width is None else self.deep_width
+        return max(8, int(round(base * scale / 8.0)) * 8)
 
     def stage_blocks(self) -> tuple[int, ...]:
         """Residual blocks in each of the five backbone stages after the depth multiplier."""
@@ -90,11 +99,15 @@ class DetectorConfig:
                 num_classes=int(data["num_classes"]),
                 anchors=anchors,
                 xy_scale=float(data.get("xy_scale", 1.0)),  # files before the sim recipe: 1
+                deep_width=(None if data.get("deep_width") is None
+                            else float(data["deep_width"])),  # files before it: None
             )
         except (KeyError, TypeError, ValueError) as err:
             raise InputError(f"{source}: the detector config is malformed ({err!r}).") from None
         if not 1.0 <= cfg.xy_scale <= 3.0:
             raise InputError(f"{source}: field 'xy_scale' is {cfg.xy_scale}; expected 1.0 to 3.0.")
+        if cfg.deep_width is not None and not 0.0 < cfg.deep_width <= 4.0:
+            raise InputError(f"{source}: field 'deep_width' is {cfg.deep_width}; expected 0 to 4.")
         if cfg.head not in ("improved", "standard") or len(cfg.anchors) != cfg.num_scales:
             raise InputError(
                 f"{source}: the detector config has head {cfg.head!r} with "
@@ -107,12 +120,20 @@ class DetectorConfig:
 #: cores and trains on ~2000 images in well under an hour (see bench.py / the model card).
 LITE_WIDTH = 0.25
 LITE_DEPTH = 0.5
+#: yolov3-paddy-lite-wide's ``deep_width`` (×1.5 the lite width there).
+WIDE_DEEP_WIDTH = 0.375
 
 CONFIGS: dict[str, DetectorConfig] = {
     "yolov3": DetectorConfig("yolov3", "standard", anchors=COCO_ANCHORS),
     "yolov3-paddy": DetectorConfig("yolov3-paddy", "improved"),
     "yolov3-paddy-lite": DetectorConfig(
         "yolov3-paddy-lite", "improved", width=LITE_WIDTH, depth=LITE_DEPTH
+    ),
+    # The capacity lever: ×1.5 channels where the maps are 1/16 and 1/32 of the input, about
+    # 1.2× the lite model's time (the high-resolution stages set a CPU's time, not FLOPs).
+    "yolov3-paddy-lite-wide": DetectorConfig(
+        "yolov3-paddy-lite-wide", "improved", width=LITE_WIDTH, depth=LITE_DEPTH,
+        deep_width=WIDE_DEEP_WIDTH,
     ),
     "yolov3-lite": DetectorConfig(
         "yolov3-lite", "standard", width=LITE_WIDTH, depth=LITE_DEPTH, anchors=COCO_ANCHORS

@@ -45,7 +45,7 @@ class ImprovedHead(nn.Module):
     def __init__(self, config: DetectorConfig, in_channels: tuple[int, int, int]) -> None:
         super().__init__()
         _, c16, c32 = in_channels
-        ch, nc = config.channels, config.num_classes
+        ch, nc = config.deep_channels, config.num_classes
         self.reduce32 = ConvBNLeaky(c32, ch(256), 1)
         self.conv32 = ConvBNLeaky(ch(256), ch(512), 3)
         self.pred32 = _predictor(ch(512), nc)
@@ -53,6 +53,11 @@ class ImprovedHead(nn.Module):
         self.reduce16 = ConvBNLeaky(ch(128) + c16, ch(128), 1)
         self.conv16 = ConvBNLeaky(ch(128), ch(256), 3)
         self.pred16 = _predictor(ch(256), nc)
+        self._concat = {"reduce16.0": (ch(128), c16)}
+
+    def concat_inputs(self) -> dict[str, tuple[int, ...]]:
+        """``{conv name: channels of each part}`` for convs that read a concatenation."""
+        return dict(self._concat)
 
     def forward(self, feats: tuple[torch.Tensor, torch.Tensor, torch.Tensor]) -> list[torch.Tensor]:
         """Backbone features (strides 8, 16, 32) → ``[13×13 map, 26×26 map]`` (at 416)."""
@@ -90,12 +95,17 @@ class StandardHead(nn.Module):
     def __init__(self, config: DetectorConfig, in_channels: tuple[int, int, int]) -> None:
         super().__init__()
         c8, c16, c32 = in_channels
-        ch, nc = config.channels, config.num_classes
+        ch, nc = config.deep_channels, config.num_classes
         self.block32 = _DetectionBlock(c32, ch(512), nc)
         self.lateral16 = ConvBNLeaky(ch(512), ch(256), 1)
         self.block16 = _DetectionBlock(ch(256) + c16, ch(256), nc)
         self.lateral8 = ConvBNLeaky(ch(256), ch(128), 1)
         self.block8 = _DetectionBlock(ch(128) + c8, ch(128), nc)
+        self._concat = {"block16.body.0.0": (ch(256), c16), "block8.body.0.0": (ch(128), c8)}
+
+    def concat_inputs(self) -> dict[str, tuple[int, ...]]:
+        """``{conv name: channels of each part}`` for convs that read a concatenation."""
+        return dict(self._concat)
 
     def forward(self, feats: tuple[torch.Tensor, torch.Tensor, torch.Tensor]) -> list[torch.Tensor]:
         """Backbone features (strides 8, 16, 32) → ``[13×13, 26×26, 52×52 maps]`` (at 416)."""

@@ -157,6 +157,10 @@ def test_bench_json_keys(tmp_path, capsys) -> None:
     assert data["configs"]["yolov3-paddy"]["residual_blocks"] == 23
     assert data["configs"]["yolov3-paddy"]["grids"] == [2, 4]
     assert set(data["ratio_improved_over_standard"]) == {"full", "lite"}
+    assert data["configs"]["yolov3-paddy-lite-wide"]["params"] > data["configs"]["yolov3-paddy-lite"]["params"]
+    assert set(data["e2e_ms_per_frame_640x480"]) == {"yolov3-paddy-lite", "yolov3-paddy-lite-wide"}
+    assert set(data["ratio_wide_over_lite"]) == {"network", "e2e"}
+    assert data["ratio_wide_over_lite"]["network"]["rounds"] == 1
 
 
 def test_rectangular_input_trains_resumes_and_loads(tiny_dataset, tmp_path) -> None:
