@@ -28,7 +28,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate at the start")
     tr.add_argument("--workers", type=int, default=0, help="data-loading worker processes")
     tr.add_argument("--max-images", type=int, default=None, help="use only this many images")
-    tr.add_argument("--max-batches", type=int, default=None, help="cap on batches per epoch (smoke tests)")
+    tr.add_argument("--steps-per-epoch", "--max-batches", dest="max_batches", type=int,
+                    default=None, help="batches per epoch, drawn afresh from the shuffled "
+                    "pool each epoch (default: one pass over it; it also caps validation batches); "
+                    "--max-batches is its old name")
     tr.add_argument("--init", default=None, help="weights file to start from (transfer learning)")
     tr.add_argument("--anchors", choices=("kmeans", "config", "init"), default=None,
                     help="k-means over the training labels, the config's defaults, or those "

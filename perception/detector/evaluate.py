@@ -2,7 +2,9 @@
 AP@0.5, overall and per class, with the median time per image — the paper's Table 3 when
 given the improved and the standard model side by side.
 
-``perception evaluate --weights A.pt [--weights B.pt] --data DIR [--json OUT]``
+``perception evaluate --weights A.pt [--weights B.pt] --data DIR [--data DIR2] [--json OUT]``
+(several ``--data`` folders are scored as one pooled set: a 300-image set's height-band
+figures move by ±0.03 from one seed to another, so a comparison there wants more images).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import time
 
 import numpy as np
 
-from perception.detector.datasets import load_sample, read_dataset
+from perception.detector.datasets import load_sample, read_datasets
 from perception.detector.input_size import parse_input_size
 from perception.detector.nms import BOX_MERGE, check_box_merge
 from perception.errors import InputError
@@ -20,13 +22,15 @@ from perception.fileio import write_json_atomic
 from perception.metrics.detection import match_detections, per_height, summarise
 
 
-def collect(detector, data_dir: str, max_images: int | None = None
+def collect(detector, data_dir: str | list[str], max_images: int | None = None
             ) -> tuple[dict[str, np.ndarray], list[float]]:
-    """Run ``detector`` over the dataset: GT and detection rows plus seconds per image."""
-    spec = read_dataset(data_dir)
+    """Run ``detector`` over the dataset (or several, pooled in the order given): GT and
+    detection rows plus seconds per image."""
+    spec = read_datasets(data_dir)
     samples = list(spec.samples)[:max_images] if max_images else list(spec.samples)
     if not samples:
-        raise InputError(f"{data_dir}: the dataset has no images")
+        names = data_dir if isinstance(data_dir, str) else ", ".join(map(str, data_dir))
+        raise InputError(f"{names}: the dataset has no images")
     return collect_samples(detector, samples, spec.names)
 
 
@@ -68,12 +72,12 @@ def score(arrays: dict[str, np.ndarray], class_names: tuple[str, ...]) -> dict:
     return {**overall, "per_class": per_class, "per_height": bands}
 
 
-def time_per_image(detector, data_dir: str, images: int = 60, conf_threshold: float = 0.3
+def time_per_image(detector, data_dir: str | list[str], images: int = 60, conf_threshold: float = 0.3
                    ) -> float:
     """Median ms per image at the operating threshold (the scores above use a low one so
     that AP sees the whole curve; an untrained model's flood of weak boxes would otherwise
     time NMS, not the network)."""
-    spec = read_dataset(data_dir)
+    spec = read_datasets(data_dir)
     saved, detector.conf_threshold = detector.conf_threshold, conf_threshold
     try:
         times = []
@@ -87,7 +91,7 @@ def time_per_image(detector, data_dir: str, images: int = 60, conf_threshold: fl
     return 1000 * float(np.median(times[3:] if len(times) > 6 else times))
 
 
-def evaluate(detector, data_dir: str, max_images: int | None = None) -> dict:
+def evaluate(detector, data_dir: str | list[str], max_images: int | None = None) -> dict:
     arrays, times = collect(detector, data_dir, max_images)
     ms = time_per_image(detector, data_dir)
     return {"config": detector.config_name, "precision": detector.precision,
@@ -101,7 +105,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("evaluate", help="score detectors on a labelled dataset")
     p.add_argument("--weights", action="append", required=True,
                    help="a weights file; repeat to compare models side by side")
-    p.add_argument("--data", required=True, help="dataset folder (YOLO txt or VOC XML)")
+    p.add_argument("--data", required=True, action="append",
+                   help="dataset folder (YOLO txt or VOC XML); repeat to score several "
+                        "as one pooled set")
     p.add_argument("--max-images", type=int, default=None)
     p.add_argument("--conf-threshold", type=float, default=0.05,
                    help="low, so that AP sees the whole precision-recall curve")
@@ -130,7 +136,9 @@ def main(args: argparse.Namespace) -> int:
         det = Detector.from_weights(path, threads=args.threads, conf_threshold=args.conf_threshold,
                                     precision=precision, box_merge=args.box_merge,
                                     input_size=size[0], input_height=size[1])
-        results.append({"weights": path, **evaluate(det, args.data, args.max_images)})
+        data = args.data[0] if len(args.data) == 1 else args.data
+        results.append({"weights": path, "data": args.data,
+                        **evaluate(det, data, args.max_images)})
     print(f"{'config':<20} {'mIoU':>6} {'matched':>8} {'AP50':>6} {'AP50 pers':>9} "
           f"{'AP50 buff':>9} {'FPS':>7}")
     for r in results:

@@ -199,8 +199,11 @@ def train(
         lr, lr_patience, stop_patience: Adam's start rate, epochs without validation
             improvement before halving it, and before stopping.
         workers: DataLoader worker processes. max_images: use only this many images.
-        max_batches: cap on batches per epoch (smoke tests). init: weights file to start
-            from (tensors matching by name and shape are copied: transfer learning).
+        max_batches: batches per epoch (``--steps-per-epoch``), drawn afresh from the
+            shuffled pool each epoch; it also caps the validation batches.
+        init: weights file to start from (tensors matching by name and shape are copied:
+            transfer learning; a wider model of the same layout starts computing the
+            file's function, see widen.py).
         anchors: ``kmeans`` (over the training labels, k = 3 per scale), ``config``, or
             ``init`` (the ``init`` file's own, rescaled to this input size, so that
             fine-tuning keeps what its boxes are relative to). Default: ``init`` when

@@ -20,7 +20,7 @@ from perception.detector.train import train
 from perception.detector.weights import load_weights
 from perception.errors import InputError
 
-FAST = ["--img-size", "64", "--batch-size", "2", "--max-batches", "2", "--quiet"]
+FAST = ["--img-size", "64", "--batch-size", "2", "--steps-per-epoch", "2", "--quiet"]
 
 
 def test_cli_train_writes_outputs(tiny_dataset, tmp_path, capsys) -> None:
