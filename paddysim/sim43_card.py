@@ -13,6 +13,7 @@ import torch
 from paddysim.sim_card import _EVAL_HEAD, _eval_row
 
 STAGE_DIR = "yolov3-paddy-lite-43"
+NOTES = "notes/sim43.md"  # under the models folder
 MARKER = "## The stage before: the 416 px sim-recipe file\n\n"
 
 
@@ -86,7 +87,8 @@ def write_43_card(data: Path, out: Path, log: dict) -> bool:
                   f"`{command}`", "", *_EVAL_HEAD,
                   _eval_row("the 416 px file (below)", res[0]),
                   _eval_row(f"**this file ({w}×{h})**", res[-1]), ""]
-    notes = data / "sim43-card-notes.md"  # findings measured beside the chain
+    # findings measured beside the chain; committed, so a fresh clone's card keeps them
+    notes = out / NOTES
     if notes.exists():
         lines += [notes.read_text().strip(), ""]
     lines += [MARKER.rstrip("\n"), "", before]

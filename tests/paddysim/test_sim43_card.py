@@ -7,7 +7,7 @@ import json
 
 import torch
 
-from paddysim.sim43_card import MARKER, write_43_card
+from paddysim.sim43_card import MARKER, NOTES, write_43_card
 from perception.detector import build_model
 from perception.detector.weights import load_weights, save_weights
 
@@ -34,10 +34,14 @@ def test_the_card_ships_the_stage_and_keeps_the_earlier_card_once(tmp_path) -> N
     assert not write_43_card(data, out, {})  # the stage has not run: nothing written
     _stage(data, out)
     log = {"paddy-lite-43": {"command": "perception train --img-size 128x96"}}
+    (out / NOTES).parent.mkdir()
+    (out / NOTES).write_text("**A/B at one epoch.** measured beside the chain\n")
     assert write_43_card(data, out, log)
     assert write_43_card(data, out, log)  # rewriting does not nest the card
     text = (out / "yolov3-paddy-lite.md").read_text()
     assert text.count(MARKER.strip()) == 1 and text.count("the 416 card") == 1
     assert "input **128×96** px" in text and "| 2 | 1.00e-04 | 0.5000 | 0.820 |" in text
     assert "`perception train --img-size 128x96`" in text
+    # the committed notes come before the earlier card
+    assert text.index("**A/B at one epoch.**") < text.index(MARKER.strip())
     assert load_weights(out / "yolov3-paddy-lite.pt")[0].input_wh == (128, 96)
