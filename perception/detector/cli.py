@@ -33,6 +33,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "pool each epoch (default: one pass over it; it also caps validation batches); "
                     "--max-batches is its old name")
     tr.add_argument("--init", default=None, help="weights file to start from (transfer learning)")
+    tr.add_argument("--init-parts", choices=("all", "backbone"), default="all",
+                    help="what --init copies: all matching tensors, or the backbone only "
+                         "(the head starts fresh: two heads compared from one backbone)")
     tr.add_argument("--anchors", choices=("kmeans", "config", "init"), default=None,
                     help="k-means over the training labels, the config's defaults, or those "
                          "of the --init weights (the default with --init: fine-tuning)")
@@ -90,7 +93,8 @@ def _train(args: argparse.Namespace) -> int:
     summary = train(
         args.data, args.config, args.out, epochs=args.epochs, batch_size=args.batch_size,
         img_size=args.img_size, lr=args.lr, workers=args.workers, max_images=args.max_images,
-        max_batches=args.max_batches, init=args.init, anchors=args.anchors, threads=args.threads,
+        max_batches=args.max_batches, init=args.init,
+        init_parts=args.init_parts, anchors=args.anchors, threads=args.threads,
         precision=args.precision, split_block=args.split_block, recipe=recipe,
         val_images=args.val_images, resume=not args.no_resume, quiet=args.quiet,
     )

@@ -68,18 +68,24 @@ def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str | None
     return torch.from_numpy(split_by_scale(centres, model_cfg.num_scales))
 
 
-def _transfer(model: YOLOv3, source: YOLOv3) -> int:
+INIT_PARTS = ("all", "backbone")
+
+
+def _transfer(model: YOLOv3, source: YOLOv3, parts: str = "all") -> int:
     """Copy every tensor of ``source`` whose name and shape match; returns how many.
 
-    A wider model of the same layout (``yolov3-paddy-lite-wide`` from a lite file) instead
+    ``parts="backbone"`` copies the backbone's only and leaves the head at its fresh
+    initialisation (two heads compared from one trained backbone: Table 3). With ``all``,
+    a wider model of the same layout (``yolov3-paddy-lite-wide`` from a lite file) instead
     starts computing the source's function (widen.py) and counts the modules it filled.
     """
-    if _is_wider(model, source):
+    if parts == "all" and _is_wider(model, source):
         return widen_into(model, source)
     own = model.state_dict()
     # anchors are not weights: --anchors chooses them (and rescales the init's to this size)
     matched = {k: v for k, v in source.state_dict().items()
-               if k in own and own[k].shape == v.shape and k != "anchors"}
+               if k in own and own[k].shape == v.shape and k != "anchors"
+               and (parts == "all" or k.startswith("backbone."))}
     model.load_state_dict(matched, strict=False)
     return len(matched)
 
@@ -175,6 +181,7 @@ def train(
     max_images: int | None = None,
     max_batches: int | None = None,
     init: str | None = None,
+    init_parts: str = "all",
     anchors: str | None = None,
     threads: int | None = 2,
     precision: str = "fp32",
@@ -203,7 +210,8 @@ def train(
             shuffled pool each epoch; it also caps the validation batches.
         init: weights file to start from (tensors matching by name and shape are copied:
             transfer learning; a wider model of the same layout starts computing the
-            file's function, see widen.py).
+            file's function, see widen.py). init_parts: ``all`` or ``backbone`` (copy
+            only the backbone's tensors; the head starts fresh).
         anchors: ``kmeans`` (over the training labels, k = 3 per scale), ``config``, or
             ``init`` (the ``init`` file's own, rescaled to this input size, so that
             fine-tuning keeps what its boxes are relative to). Default: ``init`` when
@@ -230,6 +238,10 @@ def train(
     rec_ = make_recipe(recipe) if isinstance(recipe, str) else recipe
     if threads:
         torch.set_num_threads(int(threads))
+    if init_parts not in INIT_PARTS:
+        raise InputError(f"--init-parts {init_parts!r}: choose one of {', '.join(INIT_PARTS)}.")
+    if init_parts != "all" and init is None:
+        raise InputError(f"--init-parts {init_parts}: needs --init, the weights file to copy from.")
     cfg = dataclasses.replace(get_config(config), xy_scale=rec_.xy_scale)
     size_wh = parse_input_size(img_size or cfg.input_size)
     size = size_wh[0]  # the width: what the anchors refer to
@@ -252,7 +264,7 @@ def train(
         model = build_model(cfg, _choose_anchors(cfg, train_s, spec.names, size, anchors,
                                                  spec.seed, source, init), *size_wh)
         if source is not None:
-            n = _transfer(model, source)
+            n = _transfer(model, source, init_parts)
             if not quiet:
                 print(f"init: copied {n} tensors from {init}", file=sys.stderr)
     optimizer = torch.optim.Adam(model.parameters(), lr=lr)

@@ -106,3 +106,26 @@ def test_transfer_keeps_exact_copies_for_equal_models() -> None:
     same = build_model(narrow.config, input_size=64)
     assert not _is_wider(same, narrow)
     assert _transfer(same, narrow) == len([k for k in narrow.state_dict() if k != "anchors"])
+
+
+def test_backbone_only_init_leaves_the_head_fresh() -> None:
+    narrow, _ = _pair("yolov3-paddy-lite")
+    torch.manual_seed(1)
+    fresh = build_model(narrow.config, input_size=64)
+    head_before = {k: v.clone() for k, v in fresh.state_dict().items() if k.startswith("head.")}
+    n = _transfer(fresh, narrow, "backbone")
+    state, src = fresh.state_dict(), narrow.state_dict()
+    assert n == sum(k.startswith("backbone.") for k in src)
+    assert all(torch.equal(state[k], src[k]) for k in src if k.startswith("backbone."))
+    assert all(torch.equal(state[k], v) for k, v in head_before.items())
+
+
+def test_init_parts_is_checked(tiny_dataset, tmp_path) -> None:
+    from perception.errors import InputError
+
+    with pytest.raises(InputError, match="--init-parts backbone: needs --init"):
+        train(tiny_dataset, "yolov3-lite", tmp_path / "x", init_parts="backbone", epochs=1,
+              img_size=64, quiet=True)
+    with pytest.raises(InputError, match="choose one of all, backbone"):
+        train(tiny_dataset, "yolov3-lite", tmp_path / "x", init_parts="head", epochs=1,
+              img_size=64, quiet=True, init="x.pt")
