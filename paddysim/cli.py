@@ -24,6 +24,7 @@ _COMMAND_MODULES = (
     "paddysim.commands.sweep",
     "paddysim.commands.pem",
     "paddysim.commands.train_policy",
+    "paddysim.commands.misses",
 )
 
 
