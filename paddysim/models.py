@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from paddysim.encoder_card import write_encoder_card, write_first_encoder_card
+from paddysim.models_probes import probe_steps
 from paddysim.sim43_card import write_43_card
 from paddysim.sim_card import write_sim_card
 
@@ -145,6 +146,7 @@ def steps(data: Path) -> dict[str, list[str]]:
                                       str(data / "yolov3-paddy-lite-43" / "best.pt")),
     }
     sim_steps.update(stage43)
+    sim_steps.update(probe_steps(data, pc, pd, _precision()))  # measured, not shipped
 
     def reid_dataset(images: int, out: str, seed: int) -> list[str]:
         return [*dataset(images, out, seed, 12), "--crops", "--lookalikes"]

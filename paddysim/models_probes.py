@@ -1,0 +1,55 @@
+"""``make models`` steps that measure the shipped detector without replacing it (#14,
+2026-12-17, third session): the capacity A/B, Table 3 under the sim recipe, and where the
+misses are. Their figures are in the card's notes (``assets/models/notes/sim43.md``).
+
+- ``cap-narrow`` / ``cap-wide``: two more epochs of the sim recipe from the shipped 4:3 file
+  on the same two pools, once at its own width and once as ``yolov3-paddy-lite-wide``
+  (×1.5 channels at strides 16/32 and the head, started computing the same function).
+  Same steps, schedule and data: the only difference is the capacity.
+- ``t3-improved`` / ``t3-standard``: the paper's Table 3 with the sim recipe. Both heads
+  start fresh on the shipped file's backbone (``--init-parts backbone``, k-means anchors)
+  and train one epoch of the same 560 steps.
+- ``misses``: ``paddysim detector-misses`` of the shipped file on both held-out sets.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+POOLS = ("pool-12", "pool-13")
+HELDOUTS = ("heldout-3", "heldout-4")
+SIZE, STEPS, BATCH = "512x384", "560", "8"
+CAP_EPOCHS, CAP_LR = "2", "3e-4"
+T3_EPOCHS, T3_LR = "1", "1e-3"
+
+
+def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[str]]:
+    """Step name → command; ``pc`` / ``pd`` are the perception / paddysim executables."""
+    shipped = str(data / "yolov3-paddy-lite-43" / "best.pt")
+    pools = [a for p in POOLS for a in ("--data", str(data / p))]
+    heldouts = [a for h in HELDOUTS for a in ("--data", str(data / h))]
+
+    def train(config: str, out: str, epochs: str, lr: str, *extra: str) -> list[str]:
+        return [pc, "train", *pools, "--out", str(data / out), "--recipe", "sim", "--epochs",
+                epochs, "--steps-per-epoch", STEPS, "--val-images", "300", "--config", config,
+                "--split-block", "3", "--batch-size", BATCH, "--img-size", SIZE,
+                "--precision", precision, "--lr", lr, "--init", shipped, *extra, "--quiet"]
+
+    def evaluate(out: str, *weights: str) -> list[str]:
+        return [pc, "evaluate", *[a for w in weights for a in ("--weights", w)], *heldouts,
+                "--precision", precision, "--json", str(data / out)]
+
+    return {
+        "cap-narrow": train("yolov3-paddy-lite", "cap-narrow", CAP_EPOCHS, CAP_LR),
+        "cap-wide": train("yolov3-paddy-lite-wide", "cap-wide", CAP_EPOCHS, CAP_LR),
+        "cap-eval": evaluate("cap-eval.json", shipped, str(data / "cap-narrow" / "best.pt"),
+                             str(data / "cap-wide" / "best.pt")),
+        "t3-improved": train("yolov3-paddy-lite", "t3-yolov3-paddy-lite", T3_EPOCHS, T3_LR,
+                             "--init-parts", "backbone", "--anchors", "kmeans"),
+        "t3-standard": train("yolov3-lite", "t3-yolov3-lite", T3_EPOCHS, T3_LR,
+                             "--init-parts", "backbone", "--anchors", "kmeans"),
+        "t3-eval": evaluate("t3-eval.json", str(data / "t3-yolov3-paddy-lite" / "best.pt"),
+                            str(data / "t3-yolov3-lite" / "best.pt")),
+        "misses": [pd, "detector-misses", "--weights", shipped, *heldouts, "--json",
+                   str(data / "misses.json")],
+    }
