@@ -17,11 +17,11 @@ actors:
     heading: 90
     script:
       - follow: {actor: 1, distance: 2.6, speed: 0.9}
-# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
-# deep SORT, measured 2026-12-16 (IDSW 0, IDF1 0.992, HOTA 0.794, mIoU 0.892)
+# regression gates with the shipped 4:3 detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-17 (IDSW 0, IDF1 0.988, HOTA 0.797, mIoU 0.891)
 # minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0)
 expect:
   detection.mIoU: {min: 0.86}
-  tracking.IDF1: {min: 0.96}
+  tracking.IDF1: {min: 0.95}
   tracking.IDSW: {max: 0}
   tracking.HOTA: {min: 0.76}

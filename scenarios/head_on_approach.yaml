@@ -12,11 +12,11 @@ actors:
     script:
       - walk_to: [-4.0, 0.0]
         speed: 0.8
-# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
-# deep SORT, measured 2026-12-16 (IDSW 0, IDF1 0.947, HOTA 0.826, mIoU 0.881)
+# regression gates with the shipped 4:3 detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-17 (IDSW 0, IDF1 0.941, HOTA 0.826, mIoU 0.864)
 # minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0)
 expect:
-  detection.mIoU: {min: 0.85}
+  detection.mIoU: {min: 0.83}
   tracking.IDF1: {min: 0.91}
   tracking.IDSW: {max: 0}
   tracking.HOTA: {min: 0.79}

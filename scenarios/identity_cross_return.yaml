@@ -28,12 +28,12 @@ actors:
       - turn_to: -90
       - walk_to: [14.5, -4.5]
         speed: 0.8
-# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
-# deep SORT, measured 2026-12-16 (IDSW 3, IDF1 0.780, HOTA 0.551, mIoU 0.754)
+# regression gates with the shipped 4:3 detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-17 (IDSW 1, IDF1 0.767, HOTA 0.636, mIoU 0.766)
 # minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0). Dressed alike that day,
 # the scene got harder for deep SORT (IDSW 1 -> 3 with the same detector and encoder); the
 # issue's goal (IDSW <= 1) is for the best variant: see the README's comparison
 expect:
-  detection.mIoU: {min: 0.72}
-  tracking.IDF1: {min: 0.75}
-  tracking.IDSW: {max: 4}
+  detection.mIoU: {min: 0.73}
+  tracking.IDF1: {min: 0.73}
+  tracking.IDSW: {max: 2}

@@ -23,10 +23,10 @@ actors:
     looks: {hide: [0.2, 0.2, 0.21], socks: true, horns: 0.85}
     script:
       - follow: {actor: 2, distance: 3.0, speed: 0.85}
-# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
-# deep SORT, measured 2026-12-16 (IDSW 0, IDF1 0.997, HOTA 0.859, mIoU 0.935)
+# regression gates with the shipped 4:3 detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-17 (IDSW 0, IDF1 1.000, HOTA 0.839, mIoU 0.930)
 # minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0)
 expect:
   detection.mIoU: {min: 0.90}
-  tracking.IDF1: {min: 0.96}
+  tracking.IDF1: {min: 0.97}
   tracking.IDSW: {max: 0}

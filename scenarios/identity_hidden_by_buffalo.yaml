@@ -19,10 +19,10 @@ actors:
     script:
       - walk_to: [15.5, 5.5]
         speed: 0.7
-# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
-# deep SORT, measured 2026-12-16 (IDSW 2, IDF1 0.913, HOTA 0.745, mIoU 0.811)
+# regression gates with the shipped 4:3 detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-17 (IDSW 0, IDF1 0.935, HOTA 0.797, mIoU 0.843)
 # minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0)
 expect:
-  detection.mIoU: {min: 0.78}
-  tracking.IDF1: {min: 0.88}
-  tracking.IDSW: {max: 3}
+  detection.mIoU: {min: 0.81}
+  tracking.IDF1: {min: 0.90}
+  tracking.IDSW: {max: 0}

@@ -20,11 +20,11 @@ actors:
     script:
       - walk_to: [15.0, 6.0]
         speed: 0.9
-# regression gates with the shipped detector (NMS box merging 0.6), the shipped encoder and
-# deep SORT, measured 2026-12-16 (IDSW 0, IDF1 0.969, HOTA 0.756, mIoU 0.820)
+# regression gates with the shipped 4:3 detector (NMS box merging 0.6), the shipped encoder and
+# deep SORT, measured 2026-12-17 (IDSW 0, IDF1 0.967, HOTA 0.748, mIoU 0.822)
 # minus a margin (0.03; IDSW + 1, kept at 0 where it measured 0)
 expect:
-  detection.mIoU: {min: 0.78}
+  detection.mIoU: {min: 0.79}
   tracking.IDF1: {min: 0.93}
   tracking.IDSW: {max: 0}
-  tracking.HOTA: {min: 0.72}
+  tracking.HOTA: {min: 0.71}
