@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from perception.detector.nms import box_iou
 from perception.errors import InputError
 
 HEIGHT_BANDS = {"<24": (0.0, 24.0), "24-64": (24.0, 64.0), ">=64": (64.0, float("inf"))}
@@ -44,18 +45,6 @@ def read_records(data_dir: str | Path) -> list[tuple[Path, list[dict]]]:
     return records
 
 
-def _iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU of boxes ``(N, 4)`` and ``(M, 4)`` (x1, y1, x2, y2 px) → ``(N, M)``."""
-    x1 = np.maximum(a[:, None, 0], b[None, :, 0])
-    y1 = np.maximum(a[:, None, 1], b[None, :, 1])
-    x2 = np.minimum(a[:, None, 2], b[None, :, 2])
-    y2 = np.minimum(a[:, None, 3], b[None, :, 3])
-    inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
-    area_a = (a[:, 2] - a[:, 0]) * (a[:, 3] - a[:, 1])
-    area_b = (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1])
-    return inter / np.maximum(area_a[:, None] + area_b[None, :] - inter, 1e-9)
-
-
 def match_image(gt: np.ndarray, dets: np.ndarray) -> np.ndarray:
     """IoU of each object's matched detection (0 when unmatched), greedy by IoU.
 
@@ -67,7 +56,7 @@ def match_image(gt: np.ndarray, dets: np.ndarray) -> np.ndarray:
         di = np.flatnonzero(dets[:, 5] == cls) if len(dets) else np.zeros(0, int)
         if not len(di):
             continue
-        iou = _iou(gt[gi, 1:5], dets[di, :4])
+        iou = box_iou(gt[gi, 1:5], dets[di, :4])
         free_g, free_d = np.ones(len(gi), bool), np.ones(len(di), bool)
         for flat in np.argsort(-iou, axis=None, kind="stable"):
             g, d = divmod(int(flat), len(di))

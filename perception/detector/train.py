@@ -40,7 +40,7 @@ from perception.detector.weights import (
     save_weights,
     weights_dict,
 )
-from perception.detector.widen import widen_into
+from perception.detector.widen import is_wider, widen_into
 from perception.errors import InputError
 
 
@@ -79,7 +79,7 @@ def _transfer(model: YOLOv3, source: YOLOv3, parts: str = "all") -> int:
     a wider model of the same layout (``yolov3-paddy-lite-wide`` from a lite file) instead
     starts computing the source's function (widen.py) and counts the modules it filled.
     """
-    if parts == "all" and _is_wider(model, source):
+    if parts == "all" and is_wider(model, source):
         return widen_into(model, source)
     own = model.state_dict()
     # anchors are not weights: --anchors chooses them (and rescales the init's to this size)
@@ -88,15 +88,6 @@ def _transfer(model: YOLOv3, source: YOLOv3, parts: str = "all") -> int:
                and (parts == "all" or k.startswith("backbone."))}
     model.load_state_dict(matched, strict=False)
     return len(matched)
-
-
-def _is_wider(model: YOLOv3, source: YOLOv3) -> bool:
-    """True when ``model`` is ``source``'s layout with more channels somewhere."""
-    a, b = model.config, source.config
-    same = (a.head, a.depth, a.num_classes) == (b.head, b.depth, b.num_classes)
-    own, src = list(model.parameters()), list(source.parameters())
-    return (same and len(own) == len(src)
-            and any(p.shape != q.shape for p, q in zip(own, src, strict=True)))
 
 
 def _batch_loss(model: YOLOv3, maps, targets, size: int, recipe: Recipe):

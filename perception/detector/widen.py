@@ -39,6 +39,16 @@ def _concat_parts(model: nn.Module) -> dict[str, tuple[int, ...]]:
     return {f"head.{name}": sizes for name, sizes in parts.items()}
 
 
+def is_wider(model: nn.Module, source: nn.Module) -> bool:
+    """True when ``model`` is ``source``'s layout (head, depth, classes) with more channels
+    somewhere: the case :func:`widen_into` is for."""
+    a, b = model.config, source.config
+    same = (a.head, a.depth, a.num_classes) == (b.head, b.depth, b.num_classes)
+    own, src = list(model.parameters()), list(source.parameters())
+    return (same and len(own) == len(src)
+            and any(p.shape != q.shape for p, q in zip(own, src, strict=True)))
+
+
 def widen_into(model: nn.Module, source: nn.Module) -> int:
     """Copy ``source``'s convolutions and BatchNorms into the same-named, wider ones of
     ``model`` so that ``model`` computes ``source``'s function; returns how many modules.

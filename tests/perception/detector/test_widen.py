@@ -9,9 +9,9 @@ import torch
 
 from perception.detector.configs import get_config
 from perception.detector.model import YOLOv3, build_model
-from perception.detector.train import _is_wider, _transfer, train
+from perception.detector.train import _transfer, train
 from perception.detector.weights import load_weights
-from perception.detector.widen import widen_into
+from perception.detector.widen import is_wider, widen_into
 
 
 def _randomised(model: YOLOv3, seed: int = 0) -> YOLOv3:
@@ -44,7 +44,7 @@ def _pair(narrow_name: str, **wide_fields) -> tuple[YOLOv3, YOLOv3]:
 ])
 def test_widened_model_computes_the_narrow_function(narrow_name, fields) -> None:
     narrow, wide = _pair(narrow_name, **fields)
-    assert _is_wider(wide, narrow)
+    assert is_wider(wide, narrow)
     n_modules = widen_into(wide, narrow)
     assert n_modules == sum(isinstance(m, (torch.nn.Conv2d, torch.nn.BatchNorm2d))
                             for m in narrow.modules())
@@ -78,7 +78,7 @@ def test_predictor_of_other_classes_is_not_widened() -> None:
                               deep_width=0.375)
     other = build_model(cfg, input_size=64)
     before = other.head.pred32.weight.clone()
-    assert not _is_wider(other, narrow)  # classes differ: not a wider copy of the same model
+    assert not is_wider(other, narrow)  # classes differ: not a wider copy of the same model
     widen_into(other, narrow)
     assert torch.equal(other.head.pred32.weight, before)
 
@@ -104,7 +104,7 @@ def test_train_wide_from_a_lite_file(tiny_dataset, tmp_path) -> None:
 def test_transfer_keeps_exact_copies_for_equal_models() -> None:
     narrow, _ = _pair("yolov3-paddy-lite")
     same = build_model(narrow.config, input_size=64)
-    assert not _is_wider(same, narrow)
+    assert not is_wider(same, narrow)
     assert _transfer(same, narrow) == len([k for k in narrow.state_dict() if k != "anchors"])
 
 
