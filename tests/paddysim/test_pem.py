@@ -4,7 +4,6 @@ are clear errors; obs="pem" has the tracks layout, is deterministic and fast."""
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -94,15 +93,22 @@ def test_pem_env_has_the_tracks_layout_and_is_deterministic():
     assert a[:, 0, 0].mean() > 0.5  # the approaching farmer is tracked most of the time
 
 
-def test_pem_env_steps_fast():
+def test_pem_env_never_renders(monkeypatch):
+    """obs="pem" is the fast mode because it samples tracks from the error model instead
+    of rendering and detecting: no camera frame is drawn in 200 steps. (Its speed is a
+    benchmark figure: ``paddysim bench env`` reports ``pem.steps_per_s``.)"""
+    import paddysim.camera as camera_module
+
+    def no_render(*args, **kwargs):
+        raise AssertionError("obs='pem' rendered a camera frame")
+
+    monkeypatch.setattr(camera_module.p, "getCameraImage", no_render)
     env = PaddyAvoidEnv(scenario="crossing_farmer", obs="pem")
-    env.reset(seed=0)
+    obs, _ = env.reset(seed=0)
     action = np.array([env.cruise_speed, 0.0], np.float32)
-    c0 = time.process_time()
-    for _ in range(500):
-        _, _, term, trunc, _ = env.step(action)
+    for _ in range(200):
+        obs, _, term, trunc, _ = env.step(action)
         if term or trunc:
-            env.reset()
-    rate = 500 / (time.process_time() - c0)
+            obs, _ = env.reset()
+    assert env.observation_space.contains(obs)
     env.close()
-    assert rate > 500  # CPU-time rate; bench env reports the figure (>= 1,500 unloaded)
