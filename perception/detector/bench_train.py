@@ -82,7 +82,7 @@ def _step_ms(config: str, size: tuple[int, int], batch: tuple, bf16: bool, chann
         t0 = time.perf_counter()
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             maps = model(images)
-        loss, _ = sim_loss([m.float() for m in maps], targets, model.anchors_for(size[0]),
+        loss, _ = sim_loss([m.float() for m in maps], targets, model.anchors,
                            model.strides, model.num_classes, 2.0)
         opt.zero_grad(set_to_none=True)
         loss.backward()

@@ -99,7 +99,9 @@ class Detector:
         if fuse or self.precision != "fp32":
             model = copy.deepcopy(model)
         model = model.eval().fuse() if fuse else model.eval()
-        self._anchors = model.anchors_for(self.input_size)
+        # anchors are input pixels at every input size: the net's size offsets were learned
+        # against them (rescaling them with the input blew boxes up 1.25x at 640x480)
+        self._anchors = model.anchors.float()
         self._dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
         self.model = model.to(memory_format=torch.channels_last, dtype=self._dtype)
         self.model.anchors = model.anchors.float()  # pixels stay float32: only the net is bf16

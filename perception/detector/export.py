@@ -28,10 +28,10 @@ from perception.errors import InputError
 class _Decoded(nn.Module):
     """Network + decode for a fixed input size, as one traceable module."""
 
-    def __init__(self, model: YOLOv3, size: int) -> None:
+    def __init__(self, model: YOLOv3) -> None:
         super().__init__()
         self.model = model
-        self.register_buffer("anchors", model.anchors_for(size))
+        self.register_buffer("anchors", model.anchors.detach().clone())
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         return decode(self.model(images), self.anchors, self.model.strides, self.model.num_classes,
@@ -48,7 +48,7 @@ def export_onnx(weights: str | os.PathLike, out: str | os.PathLike,
         raise InputError("ONNX export needs the optional packages: pip install onnx onnxruntime.") from None
     model, info = load_weights(weights)
     width, height = parse_input_size(img_size if img_size is not None else model.input_wh)
-    wrapper = _Decoded(model.eval(), width).eval()
+    wrapper = _Decoded(model.eval()).eval()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".onnx", dir=out.parent)
@@ -63,7 +63,7 @@ def export_onnx(weights: str | os.PathLike, out: str | os.PathLike,
             )
         proto = onnx.load(tmp)
         meta = {"config": model.config.name, "class_names": json.dumps(info["class_names"]),
-                "anchors": json.dumps(model.anchors_for(width).tolist()),
+                "anchors": json.dumps(model.anchors.tolist()),
                 "input_size": size_text(width, height)}
         for key, value in meta.items():
             entry = proto.metadata_props.add()

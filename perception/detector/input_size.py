@@ -2,8 +2,7 @@
 
 A 4:3 camera frame (640×480) letterboxed into a square input wastes a quarter of it on grey
 padding; a 4:3 input (e.g. 512×384) spends the same pixels on the image. The anchors of a
-model refer to its input *width* (the long side): a square model's anchors work unchanged
-for a rectangle of the same width.
+model are input pixels at every size: the head's size offsets were learned against them.
 """
 
 from __future__ import annotations

@@ -62,13 +62,9 @@ class YOLOv3(nn.Module):
         """The default input ``(width, height)`` in px."""
         return self.input_size, self.input_height
 
-    def anchors_for(self, size: int) -> torch.Tensor:
-        """Anchors ``(S, 3, 2)`` rescaled to pixels of an input ``size`` px wide."""
-        return self.anchors * (float(size) / self.input_size)
-
     def predict(self, x: torch.Tensor) -> torch.Tensor:
         """``(B, 3, H, W)`` → decoded ``(B, N, 5 + C)`` (see :func:`decode.decode`)."""
-        return decode(self(x), self.anchors_for(x.shape[-1]), self.strides, self.num_classes,
+        return decode(self(x), self.anchors, self.strides, self.num_classes,
                       self.config.xy_scale)
 
     def residual_blocks(self) -> int:

@@ -47,8 +47,8 @@ from perception.errors import InputError
 def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str | None, seed: int,
                     source: YOLOv3 | None = None, source_path: str | None = None) -> torch.Tensor:
     """``(S, 3, 2)`` anchors px at ``size``: k-means over the training labels, the config's,
-    or those of ``source`` (the ``--init`` model, rescaled; the default when it has as many
-    scales)."""
+    or those of ``source`` (the ``--init`` model, kept in pixels at any input size: its box
+    offsets were learned against them; the default when it has as many scales)."""
     k = 3 * model_cfg.num_scales
     fits = source is not None and source.anchors.shape[0] == model_cfg.num_scales
     if mode == "init" and source is None:
@@ -57,7 +57,7 @@ def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str | None
         raise InputError(f"{source_path}: its anchors cover {source.anchors.shape[0]} scales; "
                          f"config {model_cfg.name!r} predicts at {model_cfg.num_scales}.")
     if mode == "init" or (mode is None and fits):
-        return source.anchors_for(size).detach().clone()
+        return source.anchors.detach().clone()
     config_anchors = torch.tensor(model_cfg.anchors, dtype=torch.float32) * (size / model_cfg.input_size)
     if mode == "config":
         return config_anchors
@@ -82,7 +82,7 @@ def _transfer(model: YOLOv3, source: YOLOv3, parts: str = "all") -> int:
     if parts == "all" and is_wider(model, source):
         return widen_into(model, source)
     own = model.state_dict()
-    # anchors are not weights: --anchors chooses them (and rescales the init's to this size)
+    # anchors are not weights: --anchors chooses them (the init's, in pixels, by default)
     matched = {k: v for k, v in source.state_dict().items()
                if k in own and own[k].shape == v.shape and k != "anchors"
                and (parts == "all" or k.startswith("backbone."))}
@@ -90,8 +90,8 @@ def _transfer(model: YOLOv3, source: YOLOv3, parts: str = "all") -> int:
     return len(matched)
 
 
-def _batch_loss(model: YOLOv3, maps, targets, size: int, recipe: Recipe):
-    anchors = model.anchors_for(size)
+def _batch_loss(model: YOLOv3, maps, targets, recipe: Recipe):
+    anchors = model.anchors
     if recipe.loss == "sim":
         return sim_loss(maps, targets, anchors, model.strides, model.num_classes,
                         model.config.xy_scale, recipe.sim_loss)
@@ -122,7 +122,7 @@ def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
                 maps = model(images)
             maps = [m.float() for m in maps]
-            loss, parts = _batch_loss(model, maps, targets, images.shape[-1], recipe)
+            loss, parts = _batch_loss(model, maps, targets, recipe)
             if training:
                 if before_step is not None:
                     before_step()

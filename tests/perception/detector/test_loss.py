@@ -31,7 +31,7 @@ def test_loss_near_zero_on_own_predictions() -> None:
         views[s][b, a, 4, j, i] = 20.0
         views[s][b, a, 5:, j, i] = -20.0
         views[s][b, a, 5 + c, j, i] = 20.0
-    anchors = model.anchors_for(128)
+    anchors = model.anchors
     decoded = decode(maps, anchors, model.strides, 2)
     rows = []
     for b, s, a, j, i, c in chosen:
@@ -52,12 +52,12 @@ def test_loss_parts_add_up() -> None:
     model = build_model("yolov3-lite", input_size=64)
     maps = model(torch.rand(2, 3, 64, 64))
     targets = torch.tensor([[0, 0, 5.0, 5.0, 30.0, 50.0], [1, 1, 10.0, 20.0, 60.0, 40.0]])
-    total, parts = yolo_loss(maps, targets, model.anchors_for(64), model.strides, 2)
+    total, parts = yolo_loss(maps, targets, model.anchors, model.strides, 2)
     per_scale = sum(parts[f"output_{s}_loss"] for s in range(3))
     assert abs(per_scale - parts["loss"]) < 1e-3 * max(1.0, parts["loss"])
     assert abs(parts["conf"] + parts["class"] + parts["bbox"] - parts["loss"]) < 1e-3 * parts["loss"]
     total.backward()  # differentiable
-    empty, _ = yolo_loss(model(torch.rand(1, 3, 64, 64)), torch.zeros(0, 6), model.anchors_for(64),
+    empty, _ = yolo_loss(model(torch.rand(1, 3, 64, 64)), torch.zeros(0, 6), model.anchors,
                          model.strides, 2)
     assert torch.isfinite(empty)
 
@@ -75,7 +75,7 @@ def overfit_parts(dataset, bf16: bool = False, steps: int = 40, loss_fn=yolo_los
     for _ in range(steps):
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             maps = model(images)
-        loss, parts = loss_fn([m.float() for m in maps], targets, model.anchors_for(128),
+        loss, parts = loss_fn([m.float() for m in maps], targets, model.anchors,
                               model.strides, 2)
         opt.zero_grad()
         loss.backward()

@@ -82,7 +82,7 @@ def test_centre_decode_scale_two_reaches_half_a_cell_beyond() -> None:
 
 
 def _own_prediction_targets(model, maps, xy_scale: float, chosen):
-    anchors = model.anchors_for(128)
+    anchors = model.anchors
     decoded = decode(maps, anchors, model.strides, 2, xy_scale)
     rows = []
     for b, s, a, j, i, c in chosen:
