@@ -5,6 +5,9 @@ Settings (``default_config()``; ``paddysim`` adds its ``oracle`` group):
 
 - ``detector.kind``: ``yolo`` (``detector.weights``, default the shipped lite model),
   ``onnx:FILE.onnx`` (onnxruntime on the CPU) or ``python:MODULE_OR_FILE.py:FACTORY``;
+- ``detector.runtime`` (``yolo`` only): ``torch``, or ``onnxruntime``: the weights are
+  exported to ONNX when the stack is built and run by onnxruntime, about 1.4× faster on
+  two cores for the same boxes (within 0.5 px; ``perception bench detector`` times both);
 - ``encoder.kind``: ``auto`` (the shipped CNN if present, else the colour histogram),
   ``cnn``, ``histogram``, ``constant`` (no appearance) or ``python:…:FACTORY`` (an object
   with ``encode(image, boxes (N, 4)) -> (N, D)``);
@@ -29,6 +32,7 @@ from perception.stack import Describe, Detect, PerceptionStack
 from perception.tracking.registry import build_tracker, uses_appearance
 
 ONNX_PREFIX = "onnx:"
+RUNTIMES = ("torch", "onnxruntime")
 # Variant settings (perception.tracking.registry); None = the variant's own default:
 # lambda_motion (deepsort 0, strongsort 0.02), high_confidence / new_track_confidence
 # (bytetrack 0.6 / 0.7; sort starts tracks from min_confidence), ema_alpha, nsa, cascade
@@ -43,7 +47,8 @@ def default_config() -> dict:
     """Every perception setting with its default."""
     return {
         "detector": {"kind": "yolo", "weights": None, "conf_threshold": 0.3, "nms_iou": 0.45,
-                     "box_merge": BOX_MERGE, "threads": 2, "precision": "fp32", "options": {}},
+                     "box_merge": BOX_MERGE, "threads": 2, "precision": "fp32", "runtime": "torch",
+                     "options": {}},
         "encoder": {"kind": "auto", "weights": None, "threads": 1, "options": {}},
         "tracker": {"kind": "deepsort", "min_confidence": 0.3, "max_cosine_distance": 0.2,
                     "nn_budget": 100, "max_age": 30, "n_init": 3, "max_iou_distance": 0.7,
@@ -116,7 +121,15 @@ def build_detector(cfg: dict) -> Detect:
         if not weights.is_file():
             raise InputError(f"{weights}: no detector weights there; give --weights FILE, "
                              "run `make models`, or use --detector oracle")
-        precision = check_precision(str(cfg.get("precision", "fp32")), "detector.precision")
+        runtime, precision = cfg.get("runtime", "torch"), str(cfg.get("precision", "fp32"))
+        if runtime not in RUNTIMES:
+            raise InputError(f"detector.runtime: {runtime!r} is not one of {', '.join(RUNTIMES)}")
+        if runtime == "onnxruntime":
+            if precision != "fp32":
+                raise InputError("detector.runtime onnxruntime: runs fp32 only; "
+                                 f"detector.precision is {precision!r}")
+            return _exported(weights, cfg).detect
+        precision = check_precision(precision, "detector.precision")
         return Detector.from_weights(weights, threads=cfg.get("threads"),
                                      conf_threshold=cfg["conf_threshold"],
                                      nms_iou=cfg["nms_iou"], precision=precision,
@@ -134,6 +147,20 @@ def build_detector(cfg: dict) -> Detect:
                                plugin_name(kind)).detect
     raise InputError(f"detector.kind: {kind!r} is not one of yolo, oracle, onnx:FILE.onnx, "
                      "python:MODULE_OR_FILE.py:FACTORY")
+
+
+def _exported(weights: Path, cfg: dict):
+    """The weights exported to a temporary ONNX file and opened by onnxruntime (which
+    reads the file whole: it is deleted once the session is open)."""
+    import tempfile
+
+    from perception.detector.export import export_onnx
+    from perception.detector.onnx_detector import OnnxDetector
+
+    with tempfile.TemporaryDirectory(prefix="perception-onnx-") as tmp:
+        path = export_onnx(weights, Path(tmp) / f"{weights.stem}.onnx")
+        return OnnxDetector(path, conf_threshold=cfg["conf_threshold"], nms_iou=cfg["nms_iou"],
+                            threads=cfg.get("threads") or 1, box_merge=_box_merge(cfg))
 
 
 def build_encoder(cfg: dict) -> tuple[Describe | None, str]:

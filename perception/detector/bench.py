@@ -15,7 +15,9 @@ Where the CPU has native bfloat16 (AMX / AVX512-BF16), ``bf16`` repeats the timi
 network in bfloat16, as ``Detector(precision="bf16")`` runs it.
 ``ratio_wide_over_lite`` times ``yolov3-paddy-lite-wide`` in alternation with the lite
 model (network quartiles per round, and end to end on a 640×480 frame): the capacity
-lever's price.
+lever's price. ``runtimes`` times the lite model end to end under torch and under
+onnxruntime (``detector.runtime``), in alternation; ``null`` where onnx / onnxruntime are
+not installed.
 """
 
 from __future__ import annotations
@@ -96,6 +98,33 @@ def _time_widths(size: tuple[int, int], repeats: int | None, bf16: bool
     return ms_by_config, ratios, rounds
 
 
+def _time_runtimes(size: tuple[int, int], frame: np.ndarray, repeats: int,
+                   threads: int) -> dict | None:
+    """End-to-end ms of the lite model under torch and onnxruntime, in alternation."""
+    try:
+        import onnx  # noqa: F401
+        import onnxruntime  # noqa: F401
+    except ImportError:
+        return None
+    import tempfile
+    from pathlib import Path
+
+    from perception.detector.export import export_onnx
+    from perception.detector.onnx_detector import OnnxDetector
+    from perception.detector.weights import save_weights
+
+    model = _model("yolov3-paddy-lite", size)
+    with tempfile.TemporaryDirectory(prefix="bench-onnx-") as tmp:
+        save_weights(model, Path(tmp) / "lite.pt", ["person", "water_buffalo"])
+        ort = OnnxDetector(export_onnx(Path(tmp) / "lite.pt", Path(tmp) / "lite.onnx"),
+                           threads=threads)
+    det = Detector(model)
+    torch_ms, ort_ms = _time_pair([lambda: det.detect(frame), lambda: ort.detect(frame)], repeats)
+    return {"e2e_ms_per_frame_640x480": {"torch": round(torch_ms, 2),
+                                         "onnxruntime": round(ort_ms, 2)},
+            "ratio_torch_over_onnxruntime": round(torch_ms / ort_ms, 3)}
+
+
 def benchmark(size: int | tuple[int, int] = 416, repeats: int | None = None,
               threads: int = THREADS) -> dict:
     """Measure every config at ``size`` (a square's side or ``(W, H)``); returns the
@@ -140,6 +169,7 @@ def benchmark(size: int | tuple[int, int] = 416, repeats: int | None = None,
         det16 = Detector(_model("yolov3-paddy-lite", size), precision="bf16")
         bf16["e2e_ms_per_frame_640x480"] = {"yolov3-paddy-lite": round(
             _time_pair([lambda: det16.detect(frame)], repeats or DEFAULT_REPEATS["lite"])[0], 2)}
+    runtimes = _time_runtimes(size, frame, repeats or DEFAULT_REPEATS["lite"], threads)
     lite_ms = configs["yolov3-paddy-lite"]["ms_per_frame"]
     return {
         "size": size_text(*size), "threads": threads, "device": "cpu",
@@ -154,9 +184,12 @@ def benchmark(size: int | tuple[int, int] = 416, repeats: int | None = None,
         # wide ms / lite ms per round (> 1: the wide model is slower), and the end-to-end ratio
         "ratio_wide_over_lite": {"network": wide_rounds,
                                  "e2e": round(e2e_wide / e2e, 3)},
+        "runtimes": runtimes,
         "goals": {"ratio_full_ge_1.30": ratios["full"] >= 1.30, "ratio_lite_ge_1.30": ratios["lite"] >= 1.30,
                   "lite_fps_ge_30": lite_ms <= 1000.0 / 30.0,
-                  "lite_e2e_le_25ms": e2e <= 25.0, "wide_e2e_le_25ms": e2e_wide <= 25.0},
+                  "lite_e2e_le_25ms": e2e <= 25.0, "wide_e2e_le_25ms": e2e_wide <= 25.0,
+                  "lite_onnxruntime_e2e_le_25ms": (None if runtimes is None else
+                      runtimes["e2e_ms_per_frame_640x480"]["onnxruntime"] <= 25.0)},
     }
 
 

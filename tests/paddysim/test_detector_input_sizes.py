@@ -1,6 +1,7 @@
 """The shipped detector at another input size than it was trained at: the anchors stay in
 input pixels, so a rendered farmer's box is the same in frame pixels at 512×384 and at
-640×480 (rescaling the anchors with the input used to blow the box up 1.25× per side)."""
+640×480 (rescaling the anchors with the input used to blow the box up 1.25× per side);
+the onnxruntime runtime gives the torch runtime's boxes."""
 
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ import yaml
 from paddysim import groundtruth
 from paddysim.scenario import load_scenario
 from paddysim.world.world import World
+from perception.build import RUNTIMES, build_detector, merge_config
 from perception.detector.detector import Detector
 from perception.detector.nms import box_iou
+from perception.errors import InputError
 
 SHIPPED = Path(__file__).resolve().parents[2] / "assets" / "models" / "yolov3-paddy-lite.pt"
 STILL = {"transplanter": {"speed": 0.0, "start_pass": 8, "start_along": 8.0},
@@ -43,3 +46,28 @@ def test_the_box_holds_at_every_input_size(frame_and_truth, size) -> None:
     assert len(persons) >= 1
     best = float(box_iou(persons[:1, :4], np.array([truth], float))[0, 0])
     assert best > 0.75, (size, persons[0, :4].tolist(), truth)
+
+
+def test_onnxruntime_gives_the_same_boxes(frame_and_truth) -> None:
+    """``detector.runtime: onnxruntime`` exports the weights and runs them there: the same
+    boxes within 0.5 px and scores within 1e-3 as the torch runtime."""
+    pytest.importorskip("onnxruntime")
+    pytest.importorskip("onnx")
+    rgb, _ = frame_and_truth
+    out = {}
+    for runtime in RUNTIMES:
+        cfg = merge_config({"detector": {"runtime": runtime, "conf_threshold": 0.1}})["detector"]
+        out[runtime] = build_detector(cfg)(rgb)
+    a, b = out["torch"], out["onnxruntime"]
+    assert len(a) >= 1 and a.shape == b.shape
+    assert np.abs(a[:, :4] - b[:, :4]).max() <= 0.5
+    assert np.abs(a[:, 4] - b[:, 4]).max() <= 1e-3 and np.array_equal(a[:, 5], b[:, 5])
+
+
+def test_a_bad_runtime_names_the_setting() -> None:
+    cfg = merge_config({"detector": {"runtime": "tensorrt"}})["detector"]
+    with pytest.raises(InputError, match="detector.runtime: 'tensorrt'"):
+        build_detector(cfg)
+    cfg = merge_config({"detector": {"runtime": "onnxruntime", "precision": "bf16"}})["detector"]
+    with pytest.raises(InputError, match="fp32 only"):
+        build_detector(cfg)

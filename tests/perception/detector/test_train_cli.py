@@ -161,6 +161,10 @@ def test_bench_json_keys(tmp_path, capsys) -> None:
     assert set(data["e2e_ms_per_frame_640x480"]) == {"yolov3-paddy-lite", "yolov3-paddy-lite-wide"}
     assert set(data["ratio_wide_over_lite"]) == {"network", "e2e"}
     assert data["ratio_wide_over_lite"]["network"]["rounds"] == 1
+    runtimes = data["runtimes"]  # onnx and onnxruntime come with `make install`
+    assert set(runtimes["e2e_ms_per_frame_640x480"]) == {"torch", "onnxruntime"}
+    assert runtimes["ratio_torch_over_onnxruntime"] > 0
+    assert isinstance(data["goals"]["lite_onnxruntime_e2e_le_25ms"], bool)
 
 
 def test_rectangular_input_trains_resumes_and_loads(tiny_dataset, tmp_path) -> None:
