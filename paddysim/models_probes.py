@@ -10,6 +10,10 @@ misses are. Their figures are in the card's notes (``assets/models/notes/sim43.m
   start fresh on the shipped file's backbone (``--init-parts backbone``, k-means anchors)
   and train one epoch of the same 560 steps.
 - ``misses``: ``paddysim detector-misses`` of the shipped file on both held-out sets.
+- ``size-512`` / ``size-640``: the shipped file scored at its own 512×384 input and, with
+  no training, at 640×480 (the anchors stay in input pixels).
+- ``res-640``: the ``cap-narrow`` run at a 640×480 input (its control: same start, data,
+  steps and schedule; only ``--img-size`` differs); ``res-eval`` scores it at 640×480.
 """
 
 from __future__ import annotations
@@ -29,15 +33,16 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
     pools = [a for p in POOLS for a in ("--data", str(data / p))]
     heldouts = [a for h in HELDOUTS for a in ("--data", str(data / h))]
 
-    def train(config: str, out: str, epochs: str, lr: str, *extra: str) -> list[str]:
+    def train(config: str, out: str, epochs: str, lr: str, *extra: str, size: str = SIZE
+              ) -> list[str]:
         return [pc, "train", *pools, "--out", str(data / out), "--recipe", "sim", "--epochs",
                 epochs, "--steps-per-epoch", STEPS, "--val-images", "300", "--config", config,
-                "--split-block", "3", "--batch-size", BATCH, "--img-size", SIZE,
+                "--split-block", "3", "--batch-size", BATCH, "--img-size", size,
                 "--precision", precision, "--lr", lr, "--init", shipped, *extra, "--quiet"]
 
-    def evaluate(out: str, *weights: str) -> list[str]:
+    def evaluate(out: str, *weights: str, size: tuple[str, ...] = ()) -> list[str]:
         return [pc, "evaluate", *[a for w in weights for a in ("--weights", w)], *heldouts,
-                "--precision", precision, "--json", str(data / out)]
+                "--precision", precision, *size, "--json", str(data / out)]
 
     return {
         "cap-narrow": train("yolov3-paddy-lite", "cap-narrow", CAP_EPOCHS, CAP_LR),
@@ -50,6 +55,10 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
                              "--init-parts", "backbone", "--anchors", "kmeans"),
         "t3-eval": evaluate("t3-eval.json", str(data / "t3-yolov3-paddy-lite" / "best.pt"),
                             str(data / "t3-yolov3-lite" / "best.pt")),
+        "size-512": evaluate("size-eval-512x384.json", shipped, size=("--img-size", SIZE)),
+        "size-640": evaluate("size-eval-640x480.json", shipped, size=("--img-size", "640x480")),
+        "res-640": train("yolov3-paddy-lite", "res-640", CAP_EPOCHS, CAP_LR, size="640x480"),
+        "res-eval": evaluate("res-eval.json", str(data / "res-640" / "best.pt")),
         "misses": [pd, "detector-misses", "--weights", shipped, *heldouts, "--json",
                    str(data / "misses.json")],
     }
