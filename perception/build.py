@@ -149,16 +149,24 @@ def build_detector(cfg: dict) -> Detect:
                      "python:MODULE_OR_FILE.py:FACTORY")
 
 
+_EXPORTED: dict[tuple, bytes] = {}  # (weights file, mtime, size) -> its ONNX bytes
+
+
 def _exported(weights: Path, cfg: dict):
-    """The weights exported to a temporary ONNX file and opened by onnxruntime (which
-    reads the file whole: it is deleted once the session is open)."""
+    """The weights exported to ONNX (once per file and process: a suite builds a stack per
+    scenario) and opened by onnxruntime, which reads the file whole."""
     import tempfile
 
     from perception.detector.export import export_onnx
     from perception.detector.onnx_detector import OnnxDetector
 
+    stat = weights.stat()
+    key = (str(weights.resolve()), stat.st_mtime_ns, stat.st_size)
     with tempfile.TemporaryDirectory(prefix="perception-onnx-") as tmp:
-        path = export_onnx(weights, Path(tmp) / f"{weights.stem}.onnx")
+        path = Path(tmp) / f"{weights.stem}.onnx"
+        if key not in _EXPORTED:
+            _EXPORTED[key] = export_onnx(weights, path).read_bytes()
+        path.write_bytes(_EXPORTED[key])
         return OnnxDetector(path, conf_threshold=cfg["conf_threshold"], nms_iou=cfg["nms_iou"],
                             threads=cfg.get("threads") or 1, box_merge=_box_merge(cfg))
 
