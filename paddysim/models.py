@@ -135,7 +135,9 @@ def steps(data: Path) -> dict[str, list[str]]:
                           "--val-images", "300", "--config", "yolov3-paddy-lite",
                           "--split-block", "3", "--batch-size", str(BATCH), "--img-size",
                           SIZE43, "--precision", _precision(), "--lr", LR43, "--init",
-                          str(data / "yolov3-paddy-lite-sim" / "best.pt"), "--quiet"],
+                          str(data / "yolov3-paddy-lite-sim" / "best.pt"),
+                          # the 416 file's anchors × 512/416, as this file was trained
+                          "--anchors", "init-scaled", "--quiet"],
         "heldout-3-eval-43": evaluate("heldout-3-eval-43.json", "heldout-3",
                                       str(data / "yolov3-paddy-lite-sim" / "best.pt"),
                                       str(data / "yolov3-paddy-lite-43" / "best.pt")),

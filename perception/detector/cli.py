@@ -36,9 +36,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--init-parts", choices=("all", "backbone"), default="all",
                     help="what --init copies: all matching tensors, or the backbone only "
                          "(the head starts fresh: two heads compared from one backbone)")
-    tr.add_argument("--anchors", choices=("kmeans", "config", "init"), default=None,
-                    help="k-means over the training labels, the config's defaults, or those "
-                         "of the --init weights (the default with --init: fine-tuning)")
+    tr.add_argument("--anchors", choices=("kmeans", "config", "init", "init-scaled"),
+                    default=None,
+                    help="k-means over the training labels, the config's defaults, those of "
+                         "the --init weights in pixels (the default with --init: "
+                         "fine-tuning), or those rescaled by the width ratio (init-scaled: "
+                         "what --init did before 2026-12-17, kept to remake older files)")
     tr.add_argument("--threads", type=int, default=2, help="torch threads")
     tr.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                     help="bf16: bfloat16 autocast (needs a CPU with AVX512-BF16 or AMX)")

@@ -48,16 +48,21 @@ def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str | None
                     source: YOLOv3 | None = None, source_path: str | None = None) -> torch.Tensor:
     """``(S, 3, 2)`` anchors px at ``size``: k-means over the training labels, the config's,
     or those of ``source`` (the ``--init`` model, kept in pixels at any input size: its box
-    offsets were learned against them; the default when it has as many scales)."""
+    offsets were learned against them; the default when it has as many scales).
+    ``init-scaled`` rescales the source's by the width ratio (the behaviour before
+    2026-12-17, which the 4:3 stage of ``make models`` was trained with)."""
     k = 3 * model_cfg.num_scales
     fits = source is not None and source.anchors.shape[0] == model_cfg.num_scales
+    scaled = mode == "init-scaled"
+    mode = "init" if scaled else mode
     if mode == "init" and source is None:
         raise InputError("--anchors init: needs --init, the weights file to take them from.")
     if mode == "init" and not fits:
         raise InputError(f"{source_path}: its anchors cover {source.anchors.shape[0]} scales; "
                          f"config {model_cfg.name!r} predicts at {model_cfg.num_scales}.")
     if mode == "init" or (mode is None and fits):
-        return source.anchors.detach().clone()
+        ratio = size / source.input_size if scaled else 1.0
+        return (source.anchors * ratio).detach().clone()
     config_anchors = torch.tensor(model_cfg.anchors, dtype=torch.float32) * (size / model_cfg.input_size)
     if mode == "config":
         return config_anchors

@@ -81,6 +81,9 @@ def test_fine_tuning_keeps_the_init_anchors(tiny_dataset, tmp_path) -> None:
     train(tiny_dataset, "yolov3-paddy-lite", tmp_path / "ft96", anchors="init",
           **{**opts, "img_size": 96})  # kept in pixels at a new input size: the copied
     assert torch.equal(load_weights(tmp_path / "ft96" / "best.pt")[0].anchors, source)  # offsets fit them
+    train(tiny_dataset, "yolov3-paddy-lite", tmp_path / "ft96s", anchors="init-scaled",
+          **{**opts, "img_size": 96})  # the old behaviour, to remake older files
+    assert torch.allclose(load_weights(tmp_path / "ft96s" / "best.pt")[0].anchors, source * 1.5)
     with pytest.raises(InputError, match="scales"):  # a 3-scale model's anchors
         train(tiny_dataset, "yolov3-lite", tmp_path / "bad", anchors="init", **opts)
     with pytest.raises(InputError, match="needs --init"):
