@@ -8,6 +8,8 @@ Settings (``default_config()``; ``paddysim`` adds its ``oracle`` group):
 - ``detector.runtime`` (``yolo`` only): ``torch``, or ``onnxruntime``: the weights are
   exported to ONNX when the stack is built and run by onnxruntime, about 1.4× faster on
   two cores for the same boxes (within 0.5 px; ``perception bench detector`` times both);
+- ``detector.input_size`` (``yolo`` only): the network input, ``null`` (the weights' own),
+  a side (``416``) or ``WIDTHxHEIGHT`` (``640x480``: a camera frame at full resolution);
 - ``encoder.kind``: ``auto`` (the shipped CNN if present, else the colour histogram),
   ``cnn``, ``histogram``, ``constant`` (no appearance) or ``python:…:FACTORY`` (an object
   with ``encode(image, boxes (N, 4)) -> (N, D)``);
@@ -25,6 +27,7 @@ import copy
 from pathlib import Path
 
 from perception import assets
+from perception.detector.input_size import parse_input_size
 from perception.detector.nms import BOX_MERGE, check_box_merge
 from perception.errors import InputError
 from perception.plugins import build_plugin, is_plugin, plugin_name
@@ -48,7 +51,7 @@ def default_config() -> dict:
     return {
         "detector": {"kind": "yolo", "weights": None, "conf_threshold": 0.3, "nms_iou": 0.45,
                      "box_merge": BOX_MERGE, "threads": 2, "precision": "fp32", "runtime": "torch",
-                     "options": {}},
+                     "input_size": None, "options": {}},
         "encoder": {"kind": "auto", "weights": None, "threads": 1, "options": {}},
         "tracker": {"kind": "deepsort", "min_confidence": 0.3, "max_cosine_distance": 0.2,
                     "nn_budget": 100, "max_age": 30, "n_init": 3, "max_iou_distance": 0.7,
@@ -124,16 +127,19 @@ def build_detector(cfg: dict) -> Detect:
         runtime, precision = cfg.get("runtime", "torch"), str(cfg.get("precision", "fp32"))
         if runtime not in RUNTIMES:
             raise InputError(f"detector.runtime: {runtime!r} is not one of {', '.join(RUNTIMES)}")
+        size = cfg.get("input_size")
+        size = None if size is None else parse_input_size(size, "detector.input_size")
         if runtime == "onnxruntime":
             if precision != "fp32":
                 raise InputError("detector.runtime onnxruntime: runs fp32 only; "
                                  f"detector.precision is {precision!r}")
-            return _exported(weights, cfg).detect
+            return _exported(weights, cfg, size).detect
         precision = check_precision(precision, "detector.precision")
+        shape = {} if size is None else {"input_size": size[0], "input_height": size[1]}
         return Detector.from_weights(weights, threads=cfg.get("threads"),
                                      conf_threshold=cfg["conf_threshold"],
                                      nms_iou=cfg["nms_iou"], precision=precision,
-                                     box_merge=_box_merge(cfg)).detect
+                                     box_merge=_box_merge(cfg), **shape).detect
     if isinstance(kind, str) and kind.startswith(ONNX_PREFIX):
         from perception.detector.onnx_detector import OnnxDetector
 
@@ -149,10 +155,10 @@ def build_detector(cfg: dict) -> Detect:
                      "python:MODULE_OR_FILE.py:FACTORY")
 
 
-_EXPORTED: dict[tuple, bytes] = {}  # (weights file, mtime, size) -> its ONNX bytes
+_EXPORTED: dict[tuple, bytes] = {}  # (weights file, mtime, bytes, input) -> its ONNX
 
 
-def _exported(weights: Path, cfg: dict):
+def _exported(weights: Path, cfg: dict, size: tuple[int, int] | None = None):
     """The weights exported to ONNX (once per file and process: a suite builds a stack per
     scenario) and opened by onnxruntime, which reads the file whole."""
     import tempfile
@@ -161,11 +167,11 @@ def _exported(weights: Path, cfg: dict):
     from perception.detector.onnx_detector import OnnxDetector
 
     stat = weights.stat()
-    key = (str(weights.resolve()), stat.st_mtime_ns, stat.st_size)
+    key = (str(weights.resolve()), stat.st_mtime_ns, stat.st_size, size)
     with tempfile.TemporaryDirectory(prefix="perception-onnx-") as tmp:
         path = Path(tmp) / f"{weights.stem}.onnx"
         if key not in _EXPORTED:
-            _EXPORTED[key] = export_onnx(weights, path).read_bytes()
+            _EXPORTED[key] = export_onnx(weights, path, img_size=size).read_bytes()
         path.write_bytes(_EXPORTED[key])
         return OnnxDetector(path, conf_threshold=cfg["conf_threshold"], nms_iou=cfg["nms_iou"],
                             threads=cfg.get("threads") or 1, box_merge=_box_merge(cfg))

@@ -71,3 +71,17 @@ def test_a_bad_runtime_names_the_setting() -> None:
     cfg = merge_config({"detector": {"runtime": "onnxruntime", "precision": "bf16"}})["detector"]
     with pytest.raises(InputError, match="fp32 only"):
         build_detector(cfg)
+
+
+@pytest.mark.parametrize("runtime", RUNTIMES)
+def test_the_input_size_setting_reaches_both_runtimes(frame_and_truth, runtime) -> None:
+    if runtime == "onnxruntime":
+        pytest.importorskip("onnxruntime")
+        pytest.importorskip("onnx")
+    rgb, truth = frame_and_truth
+    cfg = merge_config({"detector": {"runtime": runtime, "input_size": "640x480"}})["detector"]
+    persons = (out := build_detector(cfg)(rgb))[out[:, 5] == 0]
+    assert float(box_iou(persons[:1, :4], np.array([truth], float))[0, 0]) > 0.75
+    cfg = merge_config({"detector": {"runtime": runtime, "input_size": "640x470"}})["detector"]
+    with pytest.raises(InputError, match="detector.input_size"):
+        build_detector(cfg)
