@@ -59,6 +59,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="positives: every fitting anchor at up to 3 cells (sim), or one")
     ab.add_argument("--box-loss", choices=("ciou", "giou"), default=None)
     ab.add_argument("--obj-target", choices=("iou", "one"), default=None)
+    ab.add_argument("--obj-pos-weight", type=float, default=None, metavar="W",
+                    help="objectness loss weight at positives, negatives 1 (sim: 1)")
     ab.add_argument("--no-ema", dest="ema", action="store_false", default=None)
     ab.add_argument("--schedule", choices=("cosine", "plateau"), default=None)
     ab.add_argument("--no-mosaic", dest="mosaic", action="store_false", default=None)
@@ -91,7 +93,8 @@ def _train(args: argparse.Namespace) -> int:
     from perception.detector.train import train
 
     recipe = make_recipe(args.recipe, assign=args.assign, box_loss=args.box_loss,
-                         obj_target=args.obj_target, ema=args.ema, schedule=args.schedule,
+                         obj_target=args.obj_target, obj_pos_weight=args.obj_pos_weight,
+                         ema=args.ema, schedule=args.schedule,
                          mosaic=args.mosaic, affine=args.affine, hsv=args.hsv)
     summary = train(
         args.data, args.config, args.out, epochs=args.epochs, batch_size=args.batch_size,

@@ -10,7 +10,9 @@ Against the paper's Eq. 1–4 (loss.py), three changes, each switchable for abla
 * the objectness target at a positive is that prediction's IoU with its ground truth
   (detached, ≥ 0) instead of 1 (``obj_target="one"`` keeps 1), so that the score ranks
   tight boxes first; binary cross-entropy over every prediction, no ignore rule, each
-  scale's mean weighted by ``balance``.
+  scale's mean weighted by ``balance``; ``obj_pos_weight`` > 1 weighs the positives'
+  terms that much more than the negatives' (the score must rank a positive's boxes by
+  their IoU, and the positives are about 1 % of the predictions).
 
 Weights follow YOLOv5's defaults rescaled to two classes and two scales (box 0.05,
 objectness 1.0, class 0.5 · C/80, each × 3 / scales); the total is multiplied by the batch
@@ -40,6 +42,7 @@ class SimLossConfig:
     obj_target: str = "iou"         # iou | one
     box_weight: float = 0.05
     obj_weight: float = 1.0
+    obj_pos_weight: float = 1.0     # objectness BCE weight at positives (negatives: 1)
     cls_weight: float = 0.5 * 2 / 80
     balance: tuple[float, ...] = (0.4, 1.0, 4.0)  # per scale, coarsest first (as YOLOv5's)
 
@@ -88,7 +91,12 @@ def sim_loss(maps: list[torch.Tensor], targets: torch.Tensor, anchors: torch.Ten
                 iou_n += len(iou)
             cls_t = F.one_hot(targets[pos.target, 1].long(), num_classes).to(p.dtype)
             lcls = F.binary_cross_entropy_with_logits(resp[:, 5:], cls_t)
-        lobj = F.binary_cross_entropy_with_logits(p[..., 4], tobj)
+        if cfg.obj_pos_weight != 1.0 and len(pos.batch):
+            weight = torch.ones_like(tobj)
+            weight[pos.batch, pos.anchor, pos.gj, pos.gi] = cfg.obj_pos_weight
+            lobj = F.binary_cross_entropy_with_logits(p[..., 4], tobj, weight=weight)
+        else:
+            lobj = F.binary_cross_entropy_with_logits(p[..., 4], tobj)
         balance = cfg.balance[s] if s < len(cfg.balance) else 1.0
         terms = {"conf": lobj * balance * cfg.obj_weight, "class": lcls * cfg.cls_weight,
                  "bbox": lbox * cfg.box_weight}

@@ -62,7 +62,8 @@ def make_recipe(name: str, **overrides: object) -> Recipe:
     """The named recipe with switches applied.
 
     Overrides (all optional; ``None`` leaves the recipe's choice): ``assign`` (multi |
-    single), ``box_loss`` (ciou | giou), ``obj_target`` (iou | one), ``ema`` (bool),
+    single), ``box_loss`` (ciou | giou), ``obj_target`` (iou | one), ``obj_pos_weight``
+    (float > 0), ``ema`` (bool),
     ``schedule`` (plateau | cosine), ``mosaic``, ``affine``, ``hsv`` (bool).
     """
     if name == "paper":
@@ -86,6 +87,11 @@ def make_recipe(name: str, **overrides: object) -> Recipe:
         loss = dataclasses.replace(loss, box=overrides["box_loss"])
     if overrides.get("obj_target") is not None:
         loss = dataclasses.replace(loss, obj_target=overrides["obj_target"])
+    pos_weight = overrides.get("obj_pos_weight")
+    if pos_weight is not None:
+        if not float(pos_weight) > 0:
+            raise InputError(f"--obj-pos-weight {pos_weight!r}: must be a number above 0.")
+        loss = dataclasses.replace(loss, obj_pos_weight=float(pos_weight))
     if overrides.get("mosaic") is False:
         aug = dataclasses.replace(aug, mosaic=0.0)
     if overrides.get("affine") is False:

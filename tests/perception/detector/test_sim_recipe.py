@@ -142,6 +142,33 @@ def test_cosine_schedule_warms_up_then_decays_to_five_percent() -> None:
     assert cosine_lr(1000, 1000, 1e-3, 100) == pytest.approx(5e-5)
 
 
+def test_positive_objectness_weight_on_zero_logits() -> None:
+    """All objectness logits 0: every BCE term is ln 2 whatever its target, so with weight
+    w at the P positive cells of a scale's N predictions its mean is ln 2 · (N + (w−1)·P) / N."""
+    model = build_model("yolov3-paddy-lite", input_size=128).eval()
+    with torch.no_grad():
+        maps = [m.clone() for m in model(torch.rand(2, 3, 128, 128))]
+    for m in maps:
+        m.view(2, 3, 7, m.shape[-2], m.shape[-1])[:, :, 4] = 0.0
+    targets = torch.tensor([[0, 0, 30.0, 20.0, 60.0, 90.0], [1, 1, 10.0, 40.0, 110.0, 100.0]])
+    positives = assign(targets, model.anchors, model.strides, GRIDS, "multi", 4.0, True)
+    expected = {1.0: 0.0, 4.0: 0.0}
+    for w in expected:
+        for s, pos in enumerate(positives):
+            n = 2 * 3 * GRIDS[s][0] * GRIDS[s][1]
+            cells = len({(int(b), int(a), int(j), int(i)) for b, a, j, i
+                         in zip(pos.batch, pos.anchor, pos.gj, pos.gi, strict=True)})
+            assert cells > 0
+            expected[w] += math.log(2) * (n + (w - 1) * cells) / n * (0.4, 1.0)[s] * 1.5
+    for w, value in expected.items():
+        cfg = SimLossConfig(obj_pos_weight=w)
+        _, parts = sim_loss(maps, targets, model.anchors, model.strides, 2, 2.0, cfg)
+        assert parts["conf"] == pytest.approx(value, rel=1e-5)
+    assert make_recipe("sim", obj_pos_weight=4).sim_loss.obj_pos_weight == 4.0
+    with pytest.raises(InputError, match="--obj-pos-weight"):
+        make_recipe("sim", obj_pos_weight=0)
+
+
 def test_paper_recipe_refuses_sim_switches() -> None:
     with pytest.raises(InputError, match="--recipe paper: --assign"):
         make_recipe("paper", assign="single")
