@@ -14,6 +14,9 @@ misses are. Their figures are in the card's notes (``assets/models/notes/sim43.m
   no training, at 640×480 (the anchors stay in input pixels).
 - ``res-640``: the ``cap-narrow`` run at a 640×480 input (its control: same start, data,
   steps and schedule; only ``--img-size`` differs); ``res-eval`` scores it at 640×480.
+- ``size-loop``: the ci suite with the shipped file at both inputs (onnxruntime).
+- ``objpos-4`` / ``objpos-eval``: the ``cap-narrow`` run with the objectness loss weighing
+  positives 4× (``--obj-pos-weight 4``); the only difference from its control.
 """
 
 from __future__ import annotations
@@ -59,6 +62,13 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
         "size-640": evaluate("size-eval-640x480.json", shipped, size=("--img-size", "640x480")),
         "res-640": train("yolov3-paddy-lite", "res-640", CAP_EPOCHS, CAP_LR, size="640x480"),
         "res-eval": evaluate("res-eval.json", str(data / "res-640" / "best.pt")),
+        "size-loop": [pd, "suite", "--tag", "ci", "--weights", shipped, "--compare",
+                      f"detector.input_size={SIZE},640x480", "--set",
+                      "detector.runtime=onnxruntime", "--out", str(data / "size-loop"),
+                      "--quiet"],
+        "objpos-4": train("yolov3-paddy-lite", "objpos-4", CAP_EPOCHS, CAP_LR,
+                          "--obj-pos-weight", "4"),
+        "objpos-eval": evaluate("objpos-eval.json", str(data / "objpos-4" / "best.pt")),
         "misses": [pd, "detector-misses", "--weights", shipped, *heldouts, "--json",
                    str(data / "misses.json")],
     }
