@@ -18,8 +18,8 @@ validation loss kept.
   (a loss whose objectness target follows the IoU is not comparable across epochs).
 
 Each part of ``sim`` can be switched back for an ablation (:func:`make_recipe`'s
-overrides; the CLI's ``--assign``, ``--box-loss``, ``--obj-target``, ``--no-ema``,
-``--schedule``, ``--no-mosaic``, ``--no-affine``, ``--no-hsv``).
+overrides; the CLI's ``--assign``, ``--box-loss``, ``--obj-target``, ``--obj-pos-weight``,
+``--no-ema``, ``--schedule``, ``--no-mosaic``, ``--no-affine``, ``--no-hsv``).
 """
 
 from __future__ import annotations
