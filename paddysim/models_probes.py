@@ -2,21 +2,22 @@
 2026-12-17, third session): the capacity A/B, Table 3 under the sim recipe, and where the
 misses are. Their figures are in the card's notes (``assets/models/notes/sim43.md``).
 
-- ``cap-narrow`` / ``cap-wide``: two more epochs of the sim recipe from the shipped 4:3 file
+- ``cap-narrow`` / ``cap-wide``: two more epochs of the sim recipe from the 4:3 file
   on the same two pools, once at its own width and once as ``yolov3-paddy-lite-wide``
   (×1.5 channels at strides 16/32 and the head, started computing the same function).
   Same steps, schedule and data: the only difference is the capacity.
 - ``t3-improved`` / ``t3-standard``: the paper's Table 3 with the sim recipe. Both heads
-  start fresh on the shipped file's backbone (``--init-parts backbone``, k-means anchors)
+  start fresh on the 4:3 file's backbone (``--init-parts backbone``, k-means anchors)
   and train one epoch of the same 560 steps.
-- ``misses``: ``paddysim detector-misses`` of the shipped file on both held-out sets.
-- ``size-512`` / ``size-640``: the shipped file scored at its own 512×384 input and, with
+- ``misses``: ``paddysim detector-misses`` of the 4:3 file on both held-out sets.
+- ``size-512`` / ``size-640``: the 4:3 file scored at its own 512×384 input and, with
   no training, at 640×480 (the anchors stay in input pixels).
 - ``res-640``: the ``cap-narrow`` run at a 640×480 input (its control: same start, data,
   steps and schedule; only ``--img-size`` differs); ``res-eval`` scores it at 640×480.
-- ``size-loop``: the ci suite with the shipped file at both inputs (onnxruntime).
-- ``objpos-4`` / ``objpos-eval``: the ``cap-narrow`` run with the objectness loss weighing
-  positives 4× (``--obj-pos-weight 4``); the only difference from its control.
+- ``size-loop``: the ci suite with the 4:3 file at both inputs (onnxruntime).
+- ``objpos-4`` / ``objpos-eval``: the ``cap-narrow`` run with ``--obj-pos-weight 4`` (its
+  only difference), scored against its start and its control; ``objpos-loop``: the closed
+  loop of every gated scene with its start and with it.
 """
 
 from __future__ import annotations
@@ -27,12 +28,16 @@ POOLS = ("pool-12", "pool-13")
 HELDOUTS = ("heldout-3", "heldout-4")
 SIZE, STEPS, BATCH = "512x384", "560", "8"
 CAP_EPOCHS, CAP_LR = "2", "3e-4"
+GATED_SCENES = ("buffalo_crossing", "crossing_farmer", "empty_field", "farmer_leading_buffalo",
+                "head_on_approach", "identity_crew_row", "identity_cross_return",
+                "identity_herd", "identity_hidden_by_buffalo", "two_farmers_overlap",
+                "far_field", "farmer_postures")
 T3_EPOCHS, T3_LR = "1", "1e-3"
 
 
 def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[str]]:
     """Step name → command; ``pc`` / ``pd`` are the perception / paddysim executables."""
-    shipped = str(data / "yolov3-paddy-lite-43" / "best.pt")
+    file43 = str(data / "yolov3-paddy-lite-43" / "best.pt")
     pools = [a for p in POOLS for a in ("--data", str(data / p))]
     heldouts = [a for h in HELDOUTS for a in ("--data", str(data / h))]
 
@@ -41,7 +46,7 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
         return [pc, "train", *pools, "--out", str(data / out), "--recipe", "sim", "--epochs",
                 epochs, "--steps-per-epoch", STEPS, "--val-images", "300", "--config", config,
                 "--split-block", "3", "--batch-size", BATCH, "--img-size", size,
-                "--precision", precision, "--lr", lr, "--init", shipped, *extra, "--quiet"]
+                "--precision", precision, "--lr", lr, "--init", file43, *extra, "--quiet"]
 
     def evaluate(out: str, *weights: str, size: tuple[str, ...] = ()) -> list[str]:
         return [pc, "evaluate", *[a for w in weights for a in ("--weights", w)], *heldouts,
@@ -50,7 +55,7 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
     return {
         "cap-narrow": train("yolov3-paddy-lite", "cap-narrow", CAP_EPOCHS, CAP_LR),
         "cap-wide": train("yolov3-paddy-lite-wide", "cap-wide", CAP_EPOCHS, CAP_LR),
-        "cap-eval": evaluate("cap-eval.json", shipped, str(data / "cap-narrow" / "best.pt"),
+        "cap-eval": evaluate("cap-eval.json", file43, str(data / "cap-narrow" / "best.pt"),
                              str(data / "cap-wide" / "best.pt")),
         "t3-improved": train("yolov3-paddy-lite", "t3-yolov3-paddy-lite", T3_EPOCHS, T3_LR,
                              "--init-parts", "backbone", "--anchors", "kmeans"),
@@ -58,17 +63,22 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
                              "--init-parts", "backbone", "--anchors", "kmeans"),
         "t3-eval": evaluate("t3-eval.json", str(data / "t3-yolov3-paddy-lite" / "best.pt"),
                             str(data / "t3-yolov3-lite" / "best.pt")),
-        "size-512": evaluate("size-eval-512x384.json", shipped, size=("--img-size", SIZE)),
-        "size-640": evaluate("size-eval-640x480.json", shipped, size=("--img-size", "640x480")),
+        "size-512": evaluate("size-eval-512x384.json", file43, size=("--img-size", SIZE)),
+        "size-640": evaluate("size-eval-640x480.json", file43, size=("--img-size", "640x480")),
         "res-640": train("yolov3-paddy-lite", "res-640", CAP_EPOCHS, CAP_LR, size="640x480"),
         "res-eval": evaluate("res-eval.json", str(data / "res-640" / "best.pt")),
-        "size-loop": [pd, "suite", "--tag", "ci", "--weights", shipped, "--compare",
+        "size-loop": [pd, "suite", "--tag", "ci", "--weights", file43, "--compare",
                       f"detector.input_size={SIZE},640x480", "--set",
                       "detector.runtime=onnxruntime", "--out", str(data / "size-loop"),
                       "--quiet"],
         "objpos-4": train("yolov3-paddy-lite", "objpos-4", CAP_EPOCHS, CAP_LR,
                           "--obj-pos-weight", "4"),
-        "objpos-eval": evaluate("objpos-eval.json", str(data / "objpos-4" / "best.pt")),
-        "misses": [pd, "detector-misses", "--weights", shipped, *heldouts, "--json",
+        "objpos-eval": evaluate("objpos-eval.json", file43, str(data / "cap-narrow" / "best.pt"),
+                                str(data / "objpos-4" / "best.pt")),
+        "objpos-loop": [pd, "suite", "--scenarios", ",".join(GATED_SCENES), "--compare",
+                        f"detector.weights={file43},{data / 'objpos-4' / 'best.pt'}",
+                        "--set", "detector.runtime=onnxruntime", "--out",
+                        str(data / "objpos-loop"), "--quiet"],
+        "misses": [pd, "detector-misses", "--weights", file43, *heldouts, "--json",
                    str(data / "misses.json")],
     }
