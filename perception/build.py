@@ -6,8 +6,8 @@ Settings (``default_config()``; ``paddysim`` adds its ``oracle`` group):
 - ``detector.kind``: ``yolo`` (``detector.weights``, default the shipped lite model),
   ``onnx:FILE.onnx`` (onnxruntime on the CPU) or ``python:MODULE_OR_FILE.py:FACTORY``;
 - ``detector.runtime`` (``yolo`` only): ``torch``, or ``onnxruntime``: the weights are
-  exported to ONNX when the stack is built and run by onnxruntime, about 1.4× faster on
-  two cores for the same boxes (within 0.5 px; ``perception bench detector`` times both);
+  exported to ONNX when the stack is built and run by onnxruntime: the same boxes (within
+  0.5 px), about 1.2× faster end to end on two cores (``perception bench detector``);
 - ``detector.input_size`` (``yolo`` only): the network input, ``null`` (the weights' own),
   a side (``416``) or ``WIDTHxHEIGHT`` (``640x480``: a camera frame at full resolution);
 - ``encoder.kind``: ``auto`` (the shipped CNN if present, else the colour histogram),
