@@ -106,7 +106,9 @@ def format_hypotheses(rows: Iterable[tuple[int, int, float, float, float, float]
 def recorded_detections(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
     """Rows of a detection file ``(N, 10 + D)`` → (``(N, 6)`` float64 x1, y1, x2, y2,
     score, class from 0 (-1 unknown); ``(N, D)`` float32 features, or ``None`` if D = 0)."""
-    rows = np.asarray(rows, dtype=np.float64).reshape(len(rows), -1)
+    rows = np.asarray(rows, dtype=np.float64)
+    if rows.ndim != 2:  # a list of rows; none at all (a run with no detections) has 10 columns
+        rows = rows.reshape(len(rows), -1) if rows.size else np.zeros((0, 10))
     dets = np.empty((len(rows), 6))
     dets[:, :4] = xywh_to_xyxy(rows[:, 2:6])
     dets[:, 4] = rows[:, 6]

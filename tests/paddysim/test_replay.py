@@ -57,6 +57,17 @@ def test_other_tracker_settings_change_the_tracks(recorded, tmp_path):
         (recorded / "tracks.txt").read_bytes()
 
 
+def test_a_run_without_detections_replays(recorded, tmp_path):
+    """An empty field records an empty det.txt: its replay has no tracks and no error."""
+    empty = tmp_path / "empty"
+    shutil.copytree(recorded, empty)
+    (empty / "det.txt").write_text("")
+    report = replay_run(empty, tmp_path / "replay", pipeline.default_config(),
+                        runner.RunOptions(progress=False))
+    assert (tmp_path / "replay" / "tracks.txt").read_text() == ""
+    assert report["tracking"]["num_tracker_ids"] == 0 and report["tracking"]["num_gt_ids"] == 2
+
+
 def test_the_cli_replays(recorded, tmp_path, capsys):
     out = tmp_path / "cli"
     assert paddysim_main(["run", "scenario", "two_farmers_overlap", "--replay", str(recorded),
