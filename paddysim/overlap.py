@@ -80,6 +80,9 @@ class OverlappedPerception:
     overlapped = True
 
     def __init__(self, config: dict, seed: int, threads: int = 1) -> None:
+        from paddysim import pipeline
+
+        self.settings = pipeline.recorded_settings(pipeline.merge_config(config))
         ctx = mp.get_context("spawn")
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_worker, args=(child, config, seed, threads),

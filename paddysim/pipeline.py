@@ -10,6 +10,7 @@ are what ``paddysim sweep --set`` changes.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import fields
 
 from paddysim.ego_motion import EgoMotion
@@ -26,7 +27,7 @@ DEFAULT_WEIGHTS = assets.DETECTOR_WEIGHTS
 DEFAULT_ENCODER = assets.ENCODER_WEIGHTS
 
 __all__ = ["DEFAULT_ENCODER", "DEFAULT_WEIGHTS", "PerceptionPipeline", "build",
-           "default_config", "merge_config", "set_dotted"]
+           "default_config", "merge_config", "recorded_settings", "set_dotted"]
 
 
 def default_config() -> dict:
@@ -34,6 +35,19 @@ def default_config() -> dict:
     config = perception_build.default_config()
     config["oracle"] = {f.name: f.default for f in fields(OracleConfig)}
     return config
+
+
+def recorded_settings(config: dict) -> dict:
+    """What a run records as ``report.json``'s ``perception.settings``: the full perception
+    ``config`` with the files it used named (weights left at null are the shipped ones), so
+    that a run folder says which detector produced its det.txt."""
+    out = copy.deepcopy(config)
+    det, enc = out.get("detector", {}), out.get("encoder", {})
+    if det.get("kind") == "yolo" and not det.get("weights"):
+        det["weights"] = str(DEFAULT_WEIGHTS)
+    if enc.get("kind") in ("auto", "cnn") and not enc.get("weights") and DEFAULT_ENCODER.is_file():
+        enc["weights"] = str(DEFAULT_ENCODER)
+    return out
 
 
 def merge_config(user: dict | None, base: dict | None = None, where: str = "config") -> dict:
@@ -48,6 +62,7 @@ class PerceptionPipeline:
 
     def __init__(self, config: dict, seed: int) -> None:
         self.config = config
+        self.settings = recorded_settings(config)  # report.json's perception.settings
         self.kind = config["detector"]["kind"]
         self.oracle = None
         if self.kind == "oracle":

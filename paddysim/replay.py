@@ -63,6 +63,7 @@ class RecordedRun:
         self._dets, self._feats = recorded_detections(rows)
         self._bounds = np.searchsorted(rows[:, 0], np.arange(1, self.frames + 2))
         self._gts = _ground_truth(self.dir / "gt.jsonl", self.frames)
+        self.recorded_settings = _recorded_settings(self.dir / "report.json")
 
     def detections(self, frame_no: int) -> tuple[np.ndarray, np.ndarray | None]:
         """Frame ``frame_no`` (from 1): ``(N, 6)`` float64 x1, y1, x2, y2, score, class and
@@ -98,6 +99,17 @@ def _frames(path: Path) -> int:
     if not isinstance(frames, int) or frames < 1:
         raise InputError(f"{path}: 'frames' is {frames!r}; expected a whole number >= 1")
     return frames
+
+
+def _recorded_settings(path: Path) -> dict:
+    """The ``detector`` and ``encoder`` groups of the run's ``perception.settings`` ({} for
+    a run recorded before reports carried them)."""
+    report = json.loads(path.read_text(encoding="utf-8"))
+    perception = report.get("perception") if isinstance(report, dict) else None
+    settings = perception.get("settings") if isinstance(perception, dict) else None
+    if not isinstance(settings, dict):
+        return {}
+    return {k: settings[k] for k in ("detector", "encoder") if isinstance(settings.get(k), dict)}
 
 
 def _ground_truth(path: Path, frames: int) -> dict[int, list[GroundTruth]]:
@@ -153,6 +165,10 @@ class ReplayStage:
         self.info = {"detector": f"replay:{run.dir.name}",
                      "encoder": "recorded" if run.has_features else "constant",
                      "tracker": self.tracker.name}
+        # report.json's perception.settings: the recorded run's detector and encoder (when
+        # it recorded them) and the tracker that ran here
+        self.settings = {**run.recorded_settings, "tracker": dict(tracker_config),
+                         "replay": str(run.dir)}
         self._track_s: list[float] = []
 
     def submit(self, frame: ReplayFrame, gts: list) -> list[tuple]:

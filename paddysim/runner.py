@@ -98,6 +98,7 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
     partial = {name: temp_path_for(path) for name, path in paths.items()}
     gt_lines: list[str] = []
     stage = as_stage(perception)
+    settings = getattr(perception, "settings", None)  # the perception settings, when known
     writers = {name: open(partial[name], "w", encoding="utf-8")  # noqa: SIM115
                for name in ("gt.jsonl",) + (("det.txt", "tracks.txt") if stage else ())}
     vid = video.VideoWriter(partial["video.mp4"], scenario.data["camera"]["rate"]) \
@@ -150,6 +151,8 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
         report["timing"].update(stage.timing_ms())
         report["timing"]["overlapped"] = bool(getattr(stage, "overlapped", False))
         report["perception"] = dict(stage.info)
+        if settings is not None:
+            report["perception"]["settings"] = settings
         scores = score_run(recorder, options.min_visibility, options.min_height,
                            with_tracks=stage.info.get("tracker", "none") != "none")
         report.update(scores)

@@ -120,6 +120,7 @@ class RunSpec:
     video: bool = False
     keep_files: bool = False
     replay: str | None = None  # a recorded run folder: the tracker on its det.txt
+    labels: dict = field(default_factory=dict)  # row columns that are not settings (replays)
 
     def to_json(self) -> dict:
         return asdict(self)

@@ -78,6 +78,9 @@ def make_plan(scenarios: Sequence[str], out_dir: str | os.PathLike, seeds: str |
     return SweepPlan(out, specs, list(grid))
 
 
+REPLAY_LABELS = ("replay", "recorded.detector.weights")
+
+
 def _replay_plan(dirs: Sequence[str], out_dir: str | os.PathLike, settings: Sequence[str],
                  frames: int | None, min_visibility: float, min_height: float,
                  keep_files: bool) -> SweepPlan:
@@ -99,14 +102,18 @@ def _replay_plan(dirs: Sequence[str], out_dir: str | os.PathLike, settings: Sequ
     for d in dict.fromkeys(dirs):
         run = RecordedRun(d)
         where = str(run.dir.resolve())
+        # which recorded run, and the detector that recorded it: the columns that tell rows
+        # of runs recorded with two detectors apart
+        labels = {"replay": str(d), "recorded.detector.weights":
+                  run.recorded_settings.get("detector", {}).get("weights") or ""}
         for combo in combinations(grid):
             key = run_key(f"{run.dir.name}-replay", run.scenario.seed,
                           {**combo, "replay": where}, options)
             specs.setdefault(key, RunSpec(
                 key=key, scenario=run.scenario.name, seed=run.scenario.seed, settings=combo,
                 options=options, run_dir=str((out / "runs" / key).resolve()),
-                keep_files=keep_files, replay=where))
-    return SweepPlan(out, list(specs.values()), list(grid))
+                keep_files=keep_files, replay=where, labels=labels))
+    return SweepPlan(out, list(specs.values()), [*REPLAY_LABELS, *grid])
 
 
 def check_weights(specs: Sequence[RunSpec]) -> None:

@@ -1,6 +1,8 @@
 """results.csv (and results.parquet when pyarrow is importable): one row per run.
 
-Columns: ``run_key, scenario, seed``, one column per ``--set`` key (its dotted name), the
+Columns: ``run_key, scenario, seed``; for a replay sweep ``replay`` (the recorded run
+folder) and ``recorded.detector.weights`` (the weights that recorded it, from its
+report.json); one column per ``--set`` key (its dotted name), the
 key detection and tracking figures (:data:`DETECTION`, :data:`TRACKING`), the timings
 (:data:`TIMING`), ``frames``, ``status`` (``ok`` / ``failed``), ``error`` and ``wall_s``
 (seconds the worker spent on the run).

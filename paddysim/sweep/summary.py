@@ -99,8 +99,9 @@ def write_summary(out_dir: str | os.PathLike, columns: Sequence[str],
     out = Path(out_dir)
     ok = [r for r in rows if r.get("status") == "ok"]
     failed = [r for r in rows if r.get("status") != "ok"]
-    settings = setting_columns(columns)
-    varying = varying_settings(ok or rows, columns)
+    # a replay's source folder differs on every run: a label, not a setting to group by
+    settings = [c for c in setting_columns(columns) if c != "replay"]
+    varying = [c for c in varying_settings(ok or rows, columns) if c != "replay"]
     scenarios = list(dict.fromkeys(r.get("scenario", "") for r in rows))
     lines = ["# Sweep summary", "",
              f"- runs: {len(rows)} ({len(ok)} ok, {len(failed)} failed)",

@@ -70,7 +70,7 @@ def sweep_config(settings: dict) -> dict:
 def base_row(spec: RunSpec) -> dict:
     """The columns a row has whatever happened: key, scenario, seed, settings."""
     return {"run_key": spec.key, "scenario": spec.scenario, "seed": spec.seed,
-            **{k: v for k, v in spec.settings.items()}}
+            **spec.labels, **{k: v for k, v in spec.settings.items()}}
 
 
 def failed_row(spec: RunSpec, error: str, wall_s: float = 0.0) -> dict:

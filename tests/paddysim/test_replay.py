@@ -57,6 +57,24 @@ def test_other_tracker_settings_change_the_tracks(recorded, tmp_path):
         (recorded / "tracks.txt").read_bytes()
 
 
+def test_runs_record_their_perception_settings(recorded, tmp_path):
+    """report.json names the settings that produced det.txt; a replay keeps the recorded
+    detector's and names the tracker settings it ran with."""
+    settings = json.loads((recorded / "report.json").read_text())["perception"]["settings"]
+    assert settings["detector"]["kind"] == "oracle"
+    assert settings["oracle"]["box_noise"] == 0.05 and settings["oracle"]["miss_rate"] == 0.15
+    assert settings["tracker"]["max_age"] == 30
+    config = pipeline.default_config()
+    config["tracker"]["max_age"] = 5
+    report = replay_run(recorded, tmp_path / "replay", config, runner.RunOptions(progress=False))
+    replayed = report["perception"]["settings"]
+    assert replayed["detector"] == settings["detector"] and replayed["tracker"]["max_age"] == 5
+    assert replayed["replay"] == str(recorded)
+    # a YOLO run left at the shipped weights names the file
+    yolo = pipeline.recorded_settings(pipeline.default_config())["detector"]
+    assert yolo["weights"] == str(pipeline.DEFAULT_WEIGHTS)
+
+
 def test_a_run_without_detections_replays(recorded, tmp_path):
     """An empty field records an empty det.txt: its replay has no tracks and no error."""
     empty = tmp_path / "empty"
@@ -117,6 +135,10 @@ def test_sweep_replay_plans_and_runs_tracker_settings(recorded, tmp_path):
     default = next(r for r in rows if r["tracker.max_age"] == 30)
     original = json.loads((recorded / "report.json").read_text())["tracking"]
     assert default["IDF1"] == pytest.approx(original["IDF1"], abs=1e-6)
+    # each row names its recorded run and the detector weights that recorded it (none here:
+    # the oracle), so that replays of runs of two detectors can be told apart
+    assert {r["replay"] for r in rows} == {str(recorded)}
+    assert {r["recorded.detector.weights"] for r in rows} == {""}
     with pytest.raises(InputError, match="tracker settings only"):
         make_plan([], tmp_path / "s2", settings=["oracle.box_noise=0.1"], replay=[str(recorded)])
     with pytest.raises(InputError, match="instead of --scenarios"):
