@@ -31,7 +31,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="shipped scenario names or scenario files, comma-separated")
     p.add_argument("--replay", nargs="+", default=[], metavar="RUN_DIR",
                    help="recorded run folders instead of --scenarios: sweep tracker settings "
-                        "(--set tracker.…) over their det.txt, no rendering")
+                        "(--set tracker.…) over their det.txt, no rendering; a folder that "
+                        "is not a run (a suite's --out, a sweep's with --keep-files) gives "
+                        "every recorded run under it")
     p.add_argument("--seeds", default=None, metavar="0-99",
                    help="seeds: a range A-B, a list 0,3,5, or both (default: each "
                         "scenario's own seed)")

@@ -81,6 +81,27 @@ def make_plan(scenarios: Sequence[str], out_dir: str | os.PathLike, seeds: str |
 REPLAY_LABELS = ("replay", "recorded.detector.weights")
 
 
+def recorded_runs(paths: Sequence[str], out_dir: Path) -> list[str]:
+    """``paths`` with every folder that is not itself a recorded run (no report.json)
+    replaced by the recorded runs under it: a suite's or a sweep's ``--keep-files`` output
+    replays whole. Runs under ``out_dir`` (this sweep's own) are left out."""
+    found: list[str] = []
+    own = out_dir.resolve()
+    for given in paths:
+        path = Path(given)
+        if not path.is_dir() or (path / "report.json").is_file():
+            found.append(given)  # a run, or an error that RecordedRun words
+            continue
+        runs = sorted(p.parent for p in path.rglob("det.txt")
+                      if (p.parent / "report.json").is_file()
+                      and not p.parent.resolve().is_relative_to(own))
+        if not runs:
+            raise InputError(f"--replay {path}: neither a recorded run nor a folder holding "
+                             "any (no det.txt beside a report.json under it)")
+        found += [str(r) for r in runs]
+    return found
+
+
 def _replay_plan(dirs: Sequence[str], out_dir: str | os.PathLike, settings: Sequence[str],
                  frames: int | None, min_visibility: float, min_height: float,
                  keep_files: bool) -> SweepPlan:
@@ -99,7 +120,7 @@ def _replay_plan(dirs: Sequence[str], out_dir: str | os.PathLike, settings: Sequ
     options = RunOptionsSpec(frames=int(frames) if frames is not None else None,
                              min_visibility=float(min_visibility), min_height=float(min_height))
     specs: dict[str, RunSpec] = {}
-    for d in dict.fromkeys(dirs):
+    for d in dict.fromkeys(recorded_runs(dirs, out)):
         run = RecordedRun(d)
         where = str(run.dir.resolve())
         # which recorded run, and the detector that recorded it: the columns that tell rows

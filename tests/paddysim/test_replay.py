@@ -139,6 +139,17 @@ def test_sweep_replay_plans_and_runs_tracker_settings(recorded, tmp_path):
     # the oracle), so that replays of runs of two detectors can be told apart
     assert {r["replay"] for r in rows} == {str(recorded)}
     assert {r["recorded.detector.weights"] for r in rows} == {""}
+    # a folder holding runs (a suite's output) replays every run under it
+    suite = tmp_path / "suite"
+    shutil.copytree(recorded, suite / "a" / "two_farmers_overlap")
+    shutil.copytree(recorded, suite / "b" / "two_farmers_overlap")
+    whole = make_plan([], tmp_path / "s4", settings=["tracker.max_age=1,30"], replay=[str(suite)])
+    assert sorted({s.labels["replay"] for s in whole.specs}) == [
+        str(suite / "a" / "two_farmers_overlap"), str(suite / "b" / "two_farmers_overlap")]
+    assert len(whole.specs) == 4
+    with pytest.raises(InputError, match="neither a recorded run nor a folder holding any"):
+        (tmp_path / "no-runs" / "sub").mkdir(parents=True)
+        make_plan([], tmp_path / "s5", replay=[str(tmp_path / "no-runs")])
     with pytest.raises(InputError, match="tracker settings only"):
         make_plan([], tmp_path / "s2", settings=["oracle.box_noise=0.1"], replay=[str(recorded)])
     with pytest.raises(InputError, match="instead of --scenarios"):
