@@ -18,6 +18,13 @@ misses are. Their figures are in the card's notes (``assets/models/notes/sim43.m
 - ``objpos-4`` / ``objpos-eval``: the ``cap-narrow`` run with ``--obj-pos-weight 4`` (its
   only difference), scored against its start and its control; ``objpos-loop``: the closed
   loop of every gated scene with its start and with it.
+- ``objpos-thresholds``: the tracker's ``min_confidence`` swept over replays of
+  ``objpos-loop`` (the scenes' own seeds, where it was tuned); ``objpos-seeds`` records
+  the same scenes at two other seeds with both files, and ``objpos-seeds-thresholds``
+  sweeps the same values there (fifth session: the check on seeds the tuning never saw).
+- ``fit-600-data`` / ``fit-600`` / ``fit-600-eval``: how much of 600 images (200 scenes)
+  the 4:3 file can fit: flips only, no weight average, 600 steps; scored on 300 of its own
+  training images and on the held-out sets (fifth session).
 """
 
 from __future__ import annotations
@@ -33,6 +40,8 @@ GATED_SCENES = ("buffalo_crossing", "crossing_farmer", "empty_field", "farmer_le
                 "identity_herd", "identity_hidden_by_buffalo", "two_farmers_overlap",
                 "far_field", "farmer_postures")
 T3_EPOCHS, T3_LR = "1", "1e-3"
+THRESHOLDS = "tracker.min_confidence=0.3,0.4,0.5,0.6,0.7"
+CHECK_SEEDS = "101,102"  # seeds no scenario ships with
 
 
 def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[str]]:
@@ -79,6 +88,32 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
                         f"detector.weights={file43},{data / 'objpos-4' / 'best.pt'}",
                         "--set", "detector.runtime=onnxruntime", "--out",
                         str(data / "objpos-loop"), "--quiet"],
+        "objpos-thresholds": [pd, "sweep", "--replay", str(data / "objpos-loop"), "--set",
+                              THRESHOLDS, "--out", str(data / "objpos-thresholds"), "--quiet"],
+        "objpos-seeds": [pd, "sweep", "--scenarios",
+                         ",".join(s for s in GATED_SCENES if s != "empty_field"), "--seeds",
+                         CHECK_SEEDS, "--set",
+                         f"detector.weights={file43},{data / 'objpos-4' / 'best.pt'}",
+                         "--set", "detector.runtime=onnxruntime", "--keep-files", "--out",
+                         str(data / "objpos-seeds"), "--quiet"],
+        "objpos-seeds-thresholds": [pd, "sweep", "--replay", str(data / "objpos-seeds"),
+                                    "--set", THRESHOLDS, "--out",
+                                    str(data / "objpos-seeds-thresholds"), "--quiet"],
+        "fit-600-data": [pd, "dataset", "--images", "600", "--out", str(data / "fit-600"),
+                         "--seed", "31", "--workers", "2", "--frames-per-episode", "3",
+                         "--quiet"],
+        "fit-600": [pc, "train", "--data", str(data / "fit-600"), "--out",
+                    str(data / "fit-600-run"), "--recipe", "sim", "--epochs", "8",
+                    "--val-images", "1", "--config", "yolov3-paddy-lite", "--split-block", "3",
+                    "--batch-size", BATCH, "--img-size", SIZE, "--precision", precision,
+                    "--lr", CAP_LR, "--init", file43, "--no-mosaic", "--no-affine", "--no-hsv",
+                    "--no-ema", "--quiet"],
+        "fit-600-eval": [pc, "evaluate", "--weights", file43, "--weights",
+                         str(data / "fit-600-run" / "last.pt"), "--data", str(data / "fit-600"),
+                         "--max-images", "300", "--precision", precision, "--json",
+                         str(data / "fit-600-eval-train.json")],
+        "fit-600-heldout": evaluate("fit-600-eval-heldout.json", file43,
+                                    str(data / "fit-600-run" / "last.pt")),
         "misses": [pd, "detector-misses", "--weights", file43, *heldouts, "--json",
                    str(data / "misses.json")],
     }
