@@ -61,6 +61,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ab.add_argument("--obj-target", choices=("iou", "one"), default=None)
     ab.add_argument("--obj-pos-weight", type=float, default=None, metavar="W",
                     help="objectness loss weight at positives, negatives 1 (sim: 1)")
+    ab.add_argument("--box-weight", type=float, default=None, metavar="W",
+                    help="weight of the box (1 - CIoU) term against objectness 1 (sim: 0.05)")
     ab.add_argument("--no-ema", dest="ema", action="store_false", default=None)
     ab.add_argument("--schedule", choices=("cosine", "plateau"), default=None)
     ab.add_argument("--no-mosaic", dest="mosaic", action="store_false", default=None)
@@ -94,6 +96,7 @@ def _train(args: argparse.Namespace) -> int:
 
     recipe = make_recipe(args.recipe, assign=args.assign, box_loss=args.box_loss,
                          obj_target=args.obj_target, obj_pos_weight=args.obj_pos_weight,
+                         box_weight=args.box_weight,
                          ema=args.ema, schedule=args.schedule,
                          mosaic=args.mosaic, affine=args.affine, hsv=args.hsv)
     summary = train(

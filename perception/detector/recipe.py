@@ -19,6 +19,7 @@ validation loss kept.
 
 Each part of ``sim`` can be switched back for an ablation (:func:`make_recipe`'s
 overrides; the CLI's ``--assign``, ``--box-loss``, ``--obj-target``, ``--obj-pos-weight``,
+``--box-weight``,
 ``--no-ema``, ``--schedule``, ``--no-mosaic``, ``--no-affine``, ``--no-hsv``).
 """
 
@@ -63,7 +64,7 @@ def make_recipe(name: str, **overrides: object) -> Recipe:
 
     Overrides (all optional; ``None`` leaves the recipe's choice): ``assign`` (multi |
     single), ``box_loss`` (ciou | giou), ``obj_target`` (iou | one), ``obj_pos_weight``
-    (float > 0), ``ema`` (bool),
+    (float > 0), ``box_weight`` (float > 0, the box term's weight), ``ema`` (bool),
     ``schedule`` (plateau | cosine), ``mosaic``, ``affine``, ``hsv`` (bool).
     """
     if name == "paper":
@@ -92,6 +93,11 @@ def make_recipe(name: str, **overrides: object) -> Recipe:
         if not float(pos_weight) > 0:
             raise InputError(f"--obj-pos-weight {pos_weight!r}: must be a number above 0.")
         loss = dataclasses.replace(loss, obj_pos_weight=float(pos_weight))
+    box_weight = overrides.get("box_weight")
+    if box_weight is not None:
+        if not float(box_weight) > 0:
+            raise InputError(f"--box-weight {box_weight!r}: must be a number above 0.")
+        loss = dataclasses.replace(loss, box_weight=float(box_weight))
     if overrides.get("mosaic") is False:
         aug = dataclasses.replace(aug, mosaic=0.0)
     if overrides.get("affine") is False:

@@ -169,6 +169,25 @@ def test_positive_objectness_weight_on_zero_logits() -> None:
         make_recipe("sim", obj_pos_weight=0)
 
 
+def test_box_weight_scales_the_box_term_only() -> None:
+    """--box-weight W: the reported box term is W / 0.05 times the default's, the other
+    terms unchanged; 0 or less is refused naming the flag."""
+    model = build_model("yolov3-paddy-lite", input_size=128).eval()
+    with torch.no_grad():
+        maps = [m.clone() for m in model(torch.rand(2, 3, 128, 128))]
+    targets = torch.tensor([[0, 0, 30.0, 20.0, 60.0, 90.0], [1, 1, 10.0, 40.0, 110.0, 100.0]])
+    _, base = sim_loss(maps, targets, model.anchors, model.strides, 2, 2.0, SimLossConfig())
+    heavy = make_recipe("sim", box_weight=0.2).sim_loss
+    assert heavy.box_weight == 0.2
+    _, parts = sim_loss(maps, targets, model.anchors, model.strides, 2, 2.0, heavy)
+    assert base["bbox"] > 0 and parts["bbox"] == pytest.approx(4 * base["bbox"], rel=1e-6)
+    assert parts["conf"] == pytest.approx(base["conf"]) and parts["class"] == base["class"]
+    with pytest.raises(InputError, match="--box-weight"):
+        make_recipe("sim", box_weight=0)
+    with pytest.raises(InputError, match="--recipe paper: --box-weight"):
+        make_recipe("paper", box_weight=0.2)
+
+
 def test_paper_recipe_refuses_sim_switches() -> None:
     with pytest.raises(InputError, match="--recipe paper: --assign"):
         make_recipe("paper", assign="single")
