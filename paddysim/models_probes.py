@@ -25,6 +25,9 @@ misses are. Their figures are in the card's notes (``assets/models/notes/sim43.m
 - ``fit-600-data`` / ``fit-600`` / ``fit-600-eval``: how much of 600 images (200 scenes)
   the 4:3 file can fit: flips only, no weight average, 600 steps; scored on 300 of its own
   training images and on the held-out sets (fifth session).
+- ``pool-14`` / ``box-ctl`` / ``box-4x`` / ``box-eval``: one epoch (560 steps) of the sim
+  recipe from the 4:3 file on a fresh 2,400-image pool, with the box term at its weight
+  0.05 and at 0.2 (``--box-weight``, the only difference), scored on the held-out sets.
 """
 
 from __future__ import annotations
@@ -56,6 +59,14 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
                 epochs, "--steps-per-epoch", STEPS, "--val-images", "300", "--config", config,
                 "--split-block", "3", "--batch-size", BATCH, "--img-size", size,
                 "--precision", precision, "--lr", lr, "--init", file43, *extra, "--quiet"]
+
+    def box_ab(out: str, *extra: str) -> list[str]:
+        """One epoch on the fresh pool-14 (box-weight A/B)."""
+        return [pc, "train", "--data", str(data / "pool-14"), "--out", str(data / out),
+                "--recipe", "sim", "--epochs", "1", "--steps-per-epoch", STEPS,
+                "--val-images", "300", "--config", "yolov3-paddy-lite", "--split-block", "3",
+                "--batch-size", BATCH, "--img-size", SIZE, "--precision", precision, "--lr",
+                CAP_LR, "--init", file43, *extra, "--quiet"]
 
     def evaluate(out: str, *weights: str, size: tuple[str, ...] = ()) -> list[str]:
         return [pc, "evaluate", *[a for w in weights for a in ("--weights", w)], *heldouts,
@@ -114,6 +125,12 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
                          str(data / "fit-600-eval-train.json")],
         "fit-600-heldout": evaluate("fit-600-eval-heldout.json", file43,
                                     str(data / "fit-600-run" / "last.pt")),
+        "pool-14": [pd, "dataset", "--images", "2400", "--out", str(data / "pool-14"),
+                    "--seed", "14", "--workers", "2", "--frames-per-episode", "3", "--quiet"],
+        "box-ctl": box_ab("box-ctl"),
+        "box-4x": box_ab("box-4x", "--box-weight", "0.2"),
+        "box-eval": evaluate("box-eval.json", file43, str(data / "box-ctl" / "best.pt"),
+                             str(data / "box-4x" / "best.pt")),
         "misses": [pd, "detector-misses", "--weights", file43, *heldouts, "--json",
                    str(data / "misses.json")],
     }
