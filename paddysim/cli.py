@@ -25,6 +25,7 @@ _COMMAND_MODULES = (
     "paddysim.commands.pem",
     "paddysim.commands.train_policy",
     "paddysim.commands.misses",
+    "paddysim.commands.audit",
 )
 
 

@@ -28,6 +28,9 @@ misses are. Their figures are in the card's notes (``assets/models/notes/sim43.m
 - ``pool-14`` / ``box-ctl`` / ``box-4x`` / ``box-eval``: one epoch (560 steps) of the sim
   recipe from the 4:3 file on a fresh 2,400-image pool, with the box term at its weight
   0.05 and at 0.2 (``--box-weight``, the only difference), scored on the held-out sets.
+- ``label-audit-5001`` / ``label-audit-5002``: ``paddysim label-audit`` of the 4:3 file on
+  the held-out sets' images (the labels against their actors' pixels without fragments
+  and thin parts, and the file's fit to each).
 """
 
 from __future__ import annotations
@@ -131,6 +134,10 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
         "box-4x": box_ab("box-4x", "--box-weight", "0.2"),
         "box-eval": evaluate("box-eval.json", file43, str(data / "box-ctl" / "best.pt"),
                              str(data / "box-4x" / "best.pt")),
+        **{f"label-audit-{seed}": [pd, "label-audit", "--images", "300", "--seed", seed,
+                                    "--frames-per-episode", "5", "--weights", file43,
+                                    "--json", str(data / f"label-audit-{seed}.json")]
+           for seed in ("5001", "5002")},
         "misses": [pd, "detector-misses", "--weights", file43, *heldouts, "--json",
                    str(data / "misses.json")],
     }

@@ -105,14 +105,25 @@ def _crop(rgb: NDArray[np.uint8], lb: labels.Label) -> tuple[NDArray[np.uint8], 
     return np.ascontiguousarray(rgb[win]), box
 
 
-def render_episode(job: Job, out: Path) -> dict:
-    """Render ``job`` into ``out``; returns (and writes) the episode's record:
-    ``{"episode", "scenario_seed", "images": [{"stem", "file", "width", "height",
-    "labels": [Label fields]}], "crops": {identity: count}}``."""
+@dataclass
+class Shot:
+    """One image of an episode: its index ``k`` in the episode, the world's frame (with its
+    segmentation) and ground truth, and the image as stored (``rgb`` after ``look``)."""
+
+    plan: EpisodePlan
+    k: int
+    frame: object
+    gts: list
+    rgb: NDArray[np.uint8]
+    look: imaging.ImageLook
+    actor_map: NDArray[np.int32] | None = None  # (H, W) actor index per pixel, -1 none
+    actor_ids: tuple[int, ...] = ()  # actor id of each actor index
+
+
+def episode_frames(job: Job, with_actor_map: bool = False) -> Iterator[Shot]:
+    """The images of ``job``'s episode in order, each drawn from the dataset's seeded
+    streams exactly as :func:`render_episode` stores it (the same bytes before JPEG)."""
     plan = plan_episode(job.seed, job.index, job.frames, job.width, job.height, job.lookalikes)
-    images: list[dict] = []
-    crop_counts: dict[str, int] = {}
-    crop_boxes: dict[str, list[str]] = {}  # identity → lines of its boxes.txt
     with _episode_meshes(), World(plan.scenario) as world:
         _restyle(world, plan)
         for _ in range(plan.warmup_steps):
@@ -123,33 +134,52 @@ def render_episode(job: Job, out: Path) -> dict:
                     world.step()
             frame = world.render()
             gts = groundtruth.compute(frame, world.actors, world.uid_to_actor)
-            image_index = job.first_image + k
-            rng = stream(job.seed, f"image-{image_index}")
+            rng = stream(job.seed, f"image-{job.first_image + k}")
             look = imaging.draw_look(rng, plan.sun_intensity)
             rgb = imaging.apply_look(frame.rgb, look, rng)
-            stem = f"{image_index:0{job.stem_digits}d}"
-            chosen = labels.select(gts)
-            write_bytes_atomic(out / "images" / f"{stem}.jpg",
-                               imaging.encode_jpeg(rgb, look.jpeg_quality))
-            if "yolo" in job.formats:
-                write_text_atomic(out / "labels" / f"{stem}.txt",
-                                  labels.yolo_text(chosen, job.width, job.height))
-            if "voc" in job.formats:
-                write_text_atomic(out / "voc" / f"{stem}.xml",
-                                  labels.voc_xml(f"{stem}.jpg", job.width, job.height, chosen))
-            if job.crops:
-                for lb in labels.select(gts, labels.CROP_MIN_VISIBILITY,
-                                        labels.CROP_MIN_HEIGHT):
-                    identity = f"ep{job.index:06d}-{lb.actor_id}"
-                    crop, box = _crop(rgb, lb)
-                    write_bytes_atomic(out / "crops" / identity / f"{k:03d}.jpg",
-                                       imaging.encode_jpeg(crop, 90))
-                    crop_counts[identity] = crop_counts.get(identity, 0) + 1
-                    crop_boxes.setdefault(identity, []).append(f"{k:03d}.jpg {box}\n")
-            images.append({"stem": stem, "file": f"images/{stem}.jpg", "width": job.width,
-                           "height": job.height, "labels": [lb.to_json() for lb in chosen]})
+            amap = groundtruth.actor_map(frame.seg, world.uid_to_actor) if with_actor_map \
+                else None
+            yield Shot(plan, k, frame, gts, rgb, look, amap,
+                       tuple(int(a.actor_id) for a in world.actors))
+
+
+def render_episode(job: Job, out: Path) -> dict:
+    """Render ``job`` into ``out``; returns (and writes) the episode's record:
+    ``{"episode", "scenario_seed", "images": [{"stem", "file", "width", "height",
+    "labels": [Label fields]}], "crops": {identity: count}}``."""
+    images: list[dict] = []
+    crop_counts: dict[str, int] = {}
+    crop_boxes: dict[str, list[str]] = {}  # identity → lines of its boxes.txt
+    plan = None
+    for shot in episode_frames(job):
+        plan, k, gts, rgb, look = shot.plan, shot.k, shot.gts, shot.rgb, shot.look
+        image_index = job.first_image + k
+        stem = f"{image_index:0{job.stem_digits}d}"
+        chosen = labels.select(gts)
+        write_bytes_atomic(out / "images" / f"{stem}.jpg",
+                           imaging.encode_jpeg(rgb, look.jpeg_quality))
+        if "yolo" in job.formats:
+            write_text_atomic(out / "labels" / f"{stem}.txt",
+                              labels.yolo_text(chosen, job.width, job.height))
+        if "voc" in job.formats:
+            write_text_atomic(out / "voc" / f"{stem}.xml",
+                              labels.voc_xml(f"{stem}.jpg", job.width, job.height, chosen))
+        if job.crops:
+            for lb in labels.select(gts, labels.CROP_MIN_VISIBILITY,
+                                    labels.CROP_MIN_HEIGHT):
+                identity = f"ep{job.index:06d}-{lb.actor_id}"
+                crop, box = _crop(rgb, lb)
+                write_bytes_atomic(out / "crops" / identity / f"{k:03d}.jpg",
+                                   imaging.encode_jpeg(crop, 90))
+                crop_counts[identity] = crop_counts.get(identity, 0) + 1
+                crop_boxes.setdefault(identity, []).append(f"{k:03d}.jpg {box}\n")
+        images.append({"stem": stem, "file": f"images/{stem}.jpg", "width": job.width,
+                       "height": job.height, "labels": [lb.to_json() for lb in chosen]})
     for identity, lines in crop_boxes.items():
         write_text_atomic(out / "crops" / identity / "boxes.txt", "".join(lines))
+    if plan is None:
+        plan = plan_episode(job.seed, job.index, job.frames, job.width, job.height,
+                            job.lookalikes)
     record = {"episode": job.index, "scenario_seed": plan.scenario.seed,
               "first_image": job.first_image, "images": images, "crops": crop_counts}
     write_text_atomic(record_path(out, job.index), json.dumps(record, indent=1) + "\n")

@@ -1,0 +1,74 @@
+"""`paddysim label-audit`: how far the labels' boxes reach beyond what the image shows, and
+whether a detector fits the labels or the bodies (see :mod:`paddysim.dataset.audit`).
+
+``paddysim label-audit --images 300 --seed 5001 [--frames-per-episode 5] [--weights W.pt]
+[--conf 0.3] [--json OUT]``
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from paddysim.dataset.audit import summarise
+from perception import CLASS_NAMES
+from perception.errors import InputError
+from perception.fileio import write_json_atomic
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``paddysim label-audit`` to the ``paddysim`` command line."""
+    p = subparsers.add_parser(
+        "label-audit",
+        help="labels against their actors' pixels without fragments and thin parts; a "
+             "detector's fit against each")
+    p.add_argument("--images", type=int, default=300, help="images to render (default 300)")
+    p.add_argument("--seed", type=int, default=5001,
+                   help="dataset seed: the images are `paddysim dataset --seed`'s (default "
+                        "5001, held-out-3's)")
+    p.add_argument("--frames-per-episode", type=int, default=5)
+    p.add_argument("--weights", default=None, help="also score this detector (.pt)")
+    p.add_argument("--conf", type=float, default=0.3,
+                   help="the detector's confidence threshold (default 0.3, the closed loop's)")
+    p.add_argument("--json", dest="json_out", metavar="OUT", help="also write the JSON here")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Render, audit, print a table, write JSON if asked; 0 on success."""
+    from paddysim.dataset.audit import audit_rows
+    from paddysim.dataset.generate import Settings
+
+    if not 1 <= args.images <= 100_000:
+        raise InputError(f"--images {args.images}: expected 1 to 100000")
+    if not 1 <= args.frames_per_episode <= 1000:
+        raise InputError(f"--frames-per-episode {args.frames_per_episode}: expected 1 to 1000")
+    if not 0.0 < args.conf < 1.0:
+        raise InputError(f"--conf {args.conf}: expected a confidence between 0 and 1")
+    detect = None
+    if args.weights:
+        from perception.detector import Detector
+
+        if not Path(args.weights).is_file():
+            raise InputError(f"--weights {args.weights}: no such file")
+        detect = Detector.from_weights(args.weights, threads=2, conf_threshold=args.conf).detect
+    settings = Settings(images=args.images, seed=args.seed,
+                        frames_per_episode=args.frames_per_episode)
+    summary = summarise(audit_rows(settings.jobs(), detect), CLASS_NAMES)
+    for group, s in summary.items():
+        if not s["n"]:
+            continue
+        line = (f"{group:14s} n {s['n']:4d}  label vs core: median {s['iou_label_core']['median']:.3f}"
+                f" (< 0.9: {s['iou_label_core']['share_below_0.9']:.2f})  vs opened: median "
+                f"{s['iou_label_opened']['median']:.3f} (< 0.9: "
+                f"{s['iou_label_opened']['share_below_0.9']:.2f})")
+        if "det_label" in s:
+            line += "  detector matched: " + ", ".join(
+                f"{k} {s['det_' + k]['mIoU_matched']}" for k in ("label", "core", "opened"))
+        print(line)
+    if args.json_out:
+        write_json_atomic(Path(args.json_out), {
+            "images": args.images, "seed": args.seed,
+            "frames_per_episode": args.frames_per_episode, "weights": args.weights,
+            "conf": args.conf, "summary": summary})
+    return 0
