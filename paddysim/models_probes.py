@@ -28,6 +28,10 @@ misses are. Their figures are in the card's notes (``assets/models/notes/sim43.m
 - ``pool-14`` / ``box-ctl`` / ``box-4x`` / ``box-eval``: one epoch (560 steps) of the sim
   recipe from the 4:3 file on a fresh 2,400-image pool, with the box term at its weight
   0.05 and at 0.2 (``--box-weight``, the only difference), scored on the held-out sets.
+- ``ab43-ROW`` / ``ab43-eval``: the lever table again at the 4:3 file: the ``box-ctl`` run
+  with one sim switch turned back each (``giou``, ``objone``, ``single``, ``flips``,
+  ``noema``, ``plateau``), the same 262 steps from the same start, scored on the held-out
+  sets beside the control.
 - ``label-audit-5001`` / ``label-audit-5002``: ``paddysim label-audit`` of the 4:3 file on
   the held-out sets' images (the labels against their actors' pixels without fragments
   and thin parts, and the file's fit to each).
@@ -48,6 +52,9 @@ GATED_SCENES = ("buffalo_crossing", "crossing_farmer", "empty_field", "farmer_le
 T3_EPOCHS, T3_LR = "1", "1e-3"
 THRESHOLDS = "tracker.min_confidence=0.3,0.4,0.5,0.6,0.7"
 CHECK_SEEDS = "101,102"  # seeds no scenario ships with
+AB43_ROWS = {"giou": ("--box-loss", "giou"), "objone": ("--obj-target", "one"),
+             "single": ("--assign", "single"), "flips": ("--no-mosaic", "--no-affine", "--no-hsv"),
+             "noema": ("--no-ema",), "plateau": ("--schedule", "plateau")}
 
 
 def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[str]]:
@@ -138,6 +145,9 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
                                     "--frames-per-episode", "5", "--weights", file43,
                                     "--json", str(data / f"label-audit-{seed}.json")]
            for seed in ("5001", "5002")},
+        **{f"ab43-{row}": box_ab(f"ab43/{row}", *flags) for row, flags in AB43_ROWS.items()},
+        "ab43-eval": evaluate("ab43-eval.json", str(data / "box-ctl" / "best.pt"),
+                              *[str(data / "ab43" / row / "best.pt") for row in AB43_ROWS]),
         "misses": [pd, "detector-misses", "--weights", file43, *heldouts, "--json",
                    str(data / "misses.json")],
     }
