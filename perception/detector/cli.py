@@ -63,6 +63,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="objectness loss weight at positives, negatives 1 (sim: 1)")
     ab.add_argument("--box-weight", type=float, default=None, metavar="W",
                     help="weight of the box (1 - CIoU) term against objectness 1 (sim: 0.05)")
+    ab.add_argument("--multi-scale", nargs="?", const="0.75,1,1.25", default=None,
+                    metavar="S1,S2,...",
+                    help="train each batch at one of these input scales (sizes rounded to "
+                         "32 px; default 0.75,1,1.25 of --img-size); validation at 1")
     ab.add_argument("--no-ema", dest="ema", action="store_false", default=None)
     ab.add_argument("--schedule", choices=("cosine", "plateau"), default=None)
     ab.add_argument("--no-mosaic", dest="mosaic", action="store_false", default=None)
@@ -90,6 +94,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     onnx.set_defaults(func=_export_onnx)
 
 
+def _scales(text: str | None) -> tuple[float, ...] | None:
+    """``--multi-scale``'s comma list as floats (None when not given)."""
+    from perception.errors import InputError
+
+    if text is None:
+        return None
+    try:
+        return tuple(float(t) for t in text.split(","))
+    except ValueError:
+        raise InputError(f"--multi-scale {text!r}: expected scales like 0.75,1,1.25") from None
+
+
 def _train(args: argparse.Namespace) -> int:
     from perception.detector.recipe import make_recipe
     from perception.detector.train import train
@@ -97,6 +113,7 @@ def _train(args: argparse.Namespace) -> int:
     recipe = make_recipe(args.recipe, assign=args.assign, box_loss=args.box_loss,
                          obj_target=args.obj_target, obj_pos_weight=args.obj_pos_weight,
                          box_weight=args.box_weight,
+                         multi_scale=_scales(args.multi_scale),
                          ema=args.ema, schedule=args.schedule,
                          mosaic=args.mosaic, affine=args.affine, hsv=args.hsv)
     summary = train(

@@ -19,7 +19,7 @@ validation loss kept.
 
 Each part of ``sim`` can be switched back for an ablation (:func:`make_recipe`'s
 overrides; the CLI's ``--assign``, ``--box-loss``, ``--obj-target``, ``--obj-pos-weight``,
-``--box-weight``,
+``--box-weight``, ``--multi-scale``,
 ``--no-ema``, ``--schedule``, ``--no-mosaic``, ``--no-affine``, ``--no-hsv``).
 """
 
@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 from perception.detector.augment import AugmentConfig
 from perception.detector.loss_sim import SimLossConfig
+from perception.detector.multiscale import DEFAULT_SCALES
 from perception.errors import InputError
 
 RECIPES = ("paper", "sim")
@@ -48,6 +49,7 @@ class Recipe:
     warmup_steps: int = 0
     select: str = "val_loss"                    # val_loss | val_metrics
     early_stop: bool = True
+    multi_scale: tuple[float, ...] = ()         # per-batch input scales (multiscale.py); () off
 
     @property
     def xy_scale(self) -> float:
@@ -64,7 +66,8 @@ def make_recipe(name: str, **overrides: object) -> Recipe:
 
     Overrides (all optional; ``None`` leaves the recipe's choice): ``assign`` (multi |
     single), ``box_loss`` (ciou | giou), ``obj_target`` (iou | one), ``obj_pos_weight``
-    (float > 0), ``box_weight`` (float > 0, the box term's weight), ``ema`` (bool),
+    (float > 0), ``box_weight`` (float > 0, the box term's weight), ``multi_scale`` (True:
+    the default scales 0.75 / 1 / 1.25, or a tuple of scales; off by default), ``ema`` (bool),
     ``schedule`` (plateau | cosine), ``mosaic``, ``affine``, ``hsv`` (bool).
     """
     if name == "paper":
@@ -106,7 +109,11 @@ def make_recipe(name: str, **overrides: object) -> Recipe:
         aug = dataclasses.replace(aug, hsv=(0.0, 0.0, 0.0))
     ema = overrides.get("ema")
     schedule = overrides.get("schedule") or "cosine"
+    multi = overrides.get("multi_scale")
+    scales = tuple(DEFAULT_SCALES) if multi is True else tuple(multi or ())
+    if any(not (isinstance(s, (int, float)) and 0.25 <= s <= 4.0) for s in scales):
+        raise InputError(f"--multi-scale {scales!r}: scales must be numbers from 0.25 to 4.")
     return Recipe("sim", "sim", sim_loss=loss, augment=aug,
                   ema=True if ema is None else bool(ema), schedule=str(schedule),
                   warmup_steps=300 if schedule == "cosine" else 0, select="val_metrics",
-                  early_stop=False)
+                  early_stop=False, multi_scale=scales)

@@ -30,6 +30,7 @@ from perception.detector.input_size import parse_input_size, size_text
 from perception.detector.loss import yolo_loss
 from perception.detector.loss_sim import sim_loss
 from perception.detector.model import YOLOv3, build_model
+from perception.detector.multiscale import MultiScale
 from perception.detector.recipe import Recipe, make_recipe
 from perception.detector.schedule import cosine_lr
 from perception.detector.train_data import DetectionDataset, collate
@@ -105,13 +106,14 @@ def _batch_loss(model: YOLOv3, maps, targets, recipe: Recipe):
 
 def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
                bf16: bool = False, recipe: Recipe | None = None, before_step=None,
-               after_step=None) -> dict[str, float]:
+               after_step=None, rescale=None) -> dict[str, float]:
     """One pass; trains when ``optimizer`` is given. Returns batch-averaged loss parts.
 
     ``bf16``: the network's forward (and so its backward) under bfloat16 autocast; the maps
     are cast back to float32 for the loss, and the weights and Adam's state stay float32.
     ``before_step()`` runs before each optimiser step (the learning rate) and
-    ``after_step()`` after it (the weight average), when given.
+    ``after_step()`` after it (the weight average), when given. ``rescale(images,
+    targets)`` resizes each training batch (multi-scale training), when given.
     """
     recipe = recipe or make_recipe("paper")
     training = optimizer is not None
@@ -124,6 +126,8 @@ def _run_epoch(model, loader, optimizer, max_batches, desc: str, quiet: bool,
         for images, targets in loader:
             if n >= total:
                 break
+            if training and rescale is not None:
+                images, targets = rescale(images, targets)
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
                 maps = model(images)
             maps = [m.float() for m in maps]
@@ -307,7 +311,8 @@ def train(
         t0 = time.perf_counter()
         tr = _run_epoch(model, loader, optimizer, max_batches, f"epoch {epoch}/{epochs} train",
                         quiet, bf16, rec_, set_rate if rec_.schedule == "cosine" else None,
-                        stepped)
+                        stepped, MultiScale(rec_.multi_scale, spec.seed * 1000 + epoch + 1)
+                        if rec_.multi_scale else None)
         judged = ema.module if ema is not None else model
         va = _run_epoch(judged, vloader, None, max_batches, f"epoch {epoch}/{epochs} val", quiet,
                         bf16, rec_)
