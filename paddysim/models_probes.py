@@ -30,7 +30,7 @@ misses are. Their figures are in the card's notes (``assets/models/notes/sim43.m
   0.05 and at 0.2 (``--box-weight``, the only difference), scored on the held-out sets.
 - ``ab43-ROW`` / ``ab43-eval``: the lever table again at the 4:3 file: the ``box-ctl`` run
   with one sim switch turned back each (``giou``, ``objone``, ``single``, ``flips``,
-  ``noema``, ``plateau``), the same 262 steps from the same start, scored on the held-out
+  ``noema``, ``plateau``) or one lever added (``multiscale``), the same 262 steps from the same start, scored on the held-out
   sets beside the control.
 - ``label-audit-5001`` / ``label-audit-5002``: ``paddysim label-audit`` of the 4:3 file on
   the held-out sets' images (the labels against their actors' pixels without fragments
@@ -54,7 +54,8 @@ THRESHOLDS = "tracker.min_confidence=0.3,0.4,0.5,0.6,0.7"
 CHECK_SEEDS = "101,102"  # seeds no scenario ships with
 AB43_ROWS = {"giou": ("--box-loss", "giou"), "objone": ("--obj-target", "one"),
              "single": ("--assign", "single"), "flips": ("--no-mosaic", "--no-affine", "--no-hsv"),
-             "noema": ("--no-ema",), "plateau": ("--schedule", "plateau")}
+             "noema": ("--no-ema",), "plateau": ("--schedule", "plateau"),
+             "multiscale": ("--multi-scale",)}
 
 
 def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[str]]:
