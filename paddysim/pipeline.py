@@ -10,7 +10,7 @@ are what ``paddysim sweep --set`` changes.
 
 from __future__ import annotations
 
-import copy
+import json
 from dataclasses import fields
 
 from paddysim.ego_motion import EgoMotion
@@ -41,7 +41,9 @@ def recorded_settings(config: dict) -> dict:
     """What a run records as ``report.json``'s ``perception.settings``: the full perception
     ``config`` with the files it used named (weights left at null are the shipped ones), so
     that a run folder says which detector produced its det.txt."""
-    out = copy.deepcopy(config)
+    # through JSON (anything else as its text): a setting given from Python as, say, a
+    # numpy number must not fail the report at the end of a run
+    out = json.loads(json.dumps(config, default=str))
     det, enc = out.get("detector", {}), out.get("encoder", {})
     if det.get("kind") == "yolo" and not det.get("weights"):
         det["weights"] = str(DEFAULT_WEIGHTS)

@@ -8,6 +8,7 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from paddysim import pipeline, runner
@@ -73,6 +74,12 @@ def test_runs_record_their_perception_settings(recorded, tmp_path):
     # a YOLO run left at the shipped weights names the file
     yolo = pipeline.recorded_settings(pipeline.default_config())["detector"]
     assert yolo["weights"] == str(pipeline.DEFAULT_WEIGHTS)
+    odd = pipeline.default_config()
+    odd["tracker"]["max_age"] = np.int64(12)  # from Python, not JSON: still recorded
+    odd["detector"]["options"]["path"] = Path("x.bin")
+    recorded_odd = pipeline.recorded_settings(odd)
+    assert recorded_odd["tracker"]["max_age"] == "12"
+    assert recorded_odd["detector"]["options"]["path"] == "x.bin"
 
 
 def test_a_run_without_detections_replays(recorded, tmp_path):
