@@ -24,7 +24,9 @@ misses are. Their figures are in the card's notes (``assets/models/notes/sim43.m
   sweeps the same values there (fifth session: the check on seeds the tuning never saw).
 - ``fit-600-data`` / ``fit-600`` / ``fit-600-eval``: how much of 600 images (200 scenes)
   the 4:3 file can fit: flips only, no weight average, 600 steps; scored on 300 of its own
-  training images and on the held-out sets (fifth session).
+  training images and on the held-out sets (fifth session). ``fit-3000-*``: the same at
+  5× the images and the same views per image (3,000 images of seed 32, 3,000 steps): the
+  test between too little variety and an irreducible scatter.
 - ``pool-14`` / ``box-ctl`` / ``box-4x`` / ``box-eval``: one epoch (560 steps) of the sim
   recipe from the 4:3 file on a fresh 2,400-image pool, with the box term at its weight
   0.05 and at 0.2 (``--box-weight``, the only difference), scored on the held-out sets.
@@ -70,6 +72,22 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
                 epochs, "--steps-per-epoch", STEPS, "--val-images", "300", "--config", config,
                 "--split-block", "3", "--batch-size", BATCH, "--img-size", size,
                 "--precision", precision, "--lr", lr, "--init", file43, *extra, "--quiet"]
+
+    def fit_steps(name: str, images: str, seed: str) -> dict[str, list[str]]:
+        """Data, training (flips only, no average, 8 views of each image) and scores of a
+        repetition probe over ``images`` fresh images."""
+        run = data / f"{name}-run"
+        return {
+            f"{name}-data": [pd, "dataset", "--images", images, "--out", str(data / name),
+                             "--seed", seed, "--workers", "2", "--frames-per-episode", "3",
+                             "--quiet"],
+            name: [pc, "train", "--data", str(data / name), "--out", str(run), "--recipe",
+                   "sim", "--epochs", "8", "--val-images", "1", "--config",
+                   "yolov3-paddy-lite", "--split-block", "3", "--batch-size", BATCH,
+                   "--img-size", SIZE, "--precision", precision, "--lr", CAP_LR, "--init",
+                   file43, "--no-mosaic", "--no-affine", "--no-hsv", "--no-ema", "--quiet"],
+            f"{name}-heldout": evaluate(f"{name}-eval-heldout.json", str(run / "last.pt")),
+        }
 
     def box_ab(out: str, *extra: str) -> list[str]:
         """One epoch on the fresh pool-14 (box-weight A/B)."""
@@ -136,6 +154,7 @@ def probe_steps(data: Path, pc: str, pd: str, precision: str) -> dict[str, list[
                          str(data / "fit-600-eval-train.json")],
         "fit-600-heldout": evaluate("fit-600-eval-heldout.json", file43,
                                     str(data / "fit-600-run" / "last.pt")),
+        **fit_steps("fit-3000", "3000", "32"),
         "pool-14": [pd, "dataset", "--images", "2400", "--out", str(data / "pool-14"),
                     "--seed", "14", "--workers", "2", "--frames-per-episode", "3", "--quiet"],
         "box-ctl": box_ab("box-ctl"),
