@@ -55,7 +55,8 @@ class RecordedRun:
                              f"{', '.join(missing)} (a run of `paddysim run scenario …` with a "
                              "detector writes them)")
         self.scenario = _scenario(self.dir / "scenario.yaml")
-        self.frames = _frames(self.dir / "report.json")
+        report = _report(self.dir / "report.json")
+        self.frames = _frames(self.dir / "report.json", report)
         rows = read_detections(self.dir / "det.txt")
         if len(rows) and int(rows[-1, 0]) > self.frames:
             raise InputError(f"{self.dir / 'det.txt'}: frame {int(rows[-1, 0])} is past the "
@@ -63,7 +64,7 @@ class RecordedRun:
         self._dets, self._feats = recorded_detections(rows)
         self._bounds = np.searchsorted(rows[:, 0], np.arange(1, self.frames + 2))
         self._gts = _ground_truth(self.dir / "gt.jsonl", self.frames)
-        self.recorded_settings = _recorded_settings(self.dir / "report.json")
+        self.recorded_settings = _recorded_settings(report)
 
     def detections(self, frame_no: int) -> tuple[np.ndarray, np.ndarray | None]:
         """Frame ``frame_no`` (from 1): ``(N, 6)`` float64 x1, y1, x2, y2, score, class and
@@ -91,20 +92,27 @@ def _scenario(path: Path) -> Scenario:
     return Scenario(str(name or path.parent.name), path, scenario.data)
 
 
-def _frames(path: Path) -> int:
+def _report(path: Path) -> object:
+    """report.json parsed (an InputError naming the file when it is not JSON)."""
     try:
-        frames = json.loads(path.read_text(encoding="utf-8"))["frames"]
-    except (OSError, ValueError, KeyError, TypeError) as err:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as err:
+        raise InputError(f"{path}: not a run report with a 'frames' count ({err})") from None
+
+
+def _frames(path: Path, report: object) -> int:
+    try:
+        frames = report["frames"]  # type: ignore[index]
+    except (KeyError, TypeError) as err:
         raise InputError(f"{path}: not a run report with a 'frames' count ({err})") from None
     if not isinstance(frames, int) or frames < 1:
         raise InputError(f"{path}: 'frames' is {frames!r}; expected a whole number >= 1")
     return frames
 
 
-def _recorded_settings(path: Path) -> dict:
+def _recorded_settings(report: object) -> dict:
     """The ``detector`` and ``encoder`` groups of the run's ``perception.settings`` ({} for
     a run recorded before reports carried them)."""
-    report = json.loads(path.read_text(encoding="utf-8"))
     perception = report.get("perception") if isinstance(report, dict) else None
     settings = perception.get("settings") if isinstance(perception, dict) else None
     if not isinstance(settings, dict):

@@ -110,7 +110,6 @@ class Shot:
     """One image of an episode: its index ``k`` in the episode, the world's frame (with its
     segmentation) and ground truth, and the image as stored (``rgb`` after ``look``)."""
 
-    plan: EpisodePlan
     k: int
     frame: object
     gts: list
@@ -120,10 +119,17 @@ class Shot:
     actor_ids: tuple[int, ...] = ()  # actor id of each actor index
 
 
-def episode_frames(job: Job, with_actor_map: bool = False) -> Iterator[Shot]:
-    """The images of ``job``'s episode in order, each drawn from the dataset's seeded
-    streams exactly as :func:`render_episode` stores it (the same bytes before JPEG)."""
-    plan = plan_episode(job.seed, job.index, job.frames, job.width, job.height, job.lookalikes)
+def episode_plan(job: Job) -> EpisodePlan:
+    """The randomised scenario and looks of ``job``'s episode."""
+    return plan_episode(job.seed, job.index, job.frames, job.width, job.height, job.lookalikes)
+
+
+def episode_frames(job: Job, plan: EpisodePlan | None = None,
+                   with_actor_map: bool = False) -> Iterator[Shot]:
+    """The images of ``job``'s episode in order (``plan``: its :func:`episode_plan`), each
+    drawn from the dataset's seeded streams exactly as :func:`render_episode` stores it
+    (the same bytes before JPEG)."""
+    plan = plan if plan is not None else episode_plan(job)
     with _episode_meshes(), World(plan.scenario) as world:
         _restyle(world, plan)
         for _ in range(plan.warmup_steps):
@@ -139,7 +145,7 @@ def episode_frames(job: Job, with_actor_map: bool = False) -> Iterator[Shot]:
             rgb = imaging.apply_look(frame.rgb, look, rng)
             amap = groundtruth.actor_map(frame.seg, world.uid_to_actor) if with_actor_map \
                 else None
-            yield Shot(plan, k, frame, gts, rgb, look, amap,
+            yield Shot(k, frame, gts, rgb, look, amap,
                        tuple(int(a.actor_id) for a in world.actors))
 
 
@@ -150,9 +156,9 @@ def render_episode(job: Job, out: Path) -> dict:
     images: list[dict] = []
     crop_counts: dict[str, int] = {}
     crop_boxes: dict[str, list[str]] = {}  # identity → lines of its boxes.txt
-    plan = None
-    for shot in episode_frames(job):
-        plan, k, gts, rgb, look = shot.plan, shot.k, shot.gts, shot.rgb, shot.look
+    plan = episode_plan(job)
+    for shot in episode_frames(job, plan):
+        k, gts, rgb, look = shot.k, shot.gts, shot.rgb, shot.look
         image_index = job.first_image + k
         stem = f"{image_index:0{job.stem_digits}d}"
         chosen = labels.select(gts)
@@ -177,9 +183,6 @@ def render_episode(job: Job, out: Path) -> dict:
                        "height": job.height, "labels": [lb.to_json() for lb in chosen]})
     for identity, lines in crop_boxes.items():
         write_text_atomic(out / "crops" / identity / "boxes.txt", "".join(lines))
-    if plan is None:
-        plan = plan_episode(job.seed, job.index, job.frames, job.width, job.height,
-                            job.lookalikes)
     record = {"episode": job.index, "scenario_seed": plan.scenario.seed,
               "first_image": job.first_image, "images": images, "crops": crop_counts}
     write_text_atomic(record_path(out, job.index), json.dumps(record, indent=1) + "\n")
