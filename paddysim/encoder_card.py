@@ -65,7 +65,7 @@ def write_encoder_card(data: Path, out: Path, log: dict) -> None:
     held = metrics.get("reid_held_out") or {}
     lines = [
         "# Model card: `encoder.pt` (deep SORT appearance descriptor)", "",
-        "A 128-D descriptor of a 128 × 64 crop (`perception/tracking/encoder.py`), trained to "
+        "A 128-D descriptor of a 128 × 64 crop (`perception/appearance/encoder.py`), trained to "
         "tell look-alikes apart: actors of one scene in one outfit or coat, told apart only "
         "by height, build, sleeves, rolled trousers, socks and horns.", "",
         f"- **Data**: `{log['reid-data']['command']}` — crops of look-alike scenes "

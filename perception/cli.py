@@ -18,7 +18,7 @@ _COMMAND_MODULES = (
     "perception.tracking.cli",
     "perception.video_cli",
     "perception.detector.evaluate",
-    "perception.tracking.encoder_eval",
+    "perception.appearance.encoder_eval",
 )
 _BENCHMARKS = {
     "detector": "perception.detector.bench",

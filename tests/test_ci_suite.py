@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from paddysim import pipeline
+from paddysim.loop import pipeline
 
 
 @pytest.mark.slow

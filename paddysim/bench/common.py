@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from paddysim.fileio import write_json_atomic
+from paddysim.util.fileio import write_json_atomic
 
 
 def median_ms(fn: Callable[[], object], repeats: int, warmup: int = 3) -> float:

@@ -16,9 +16,9 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from paddysim import pipeline, runner
 from paddysim.bench.common import emit, machine
 from paddysim.commands.run import make_perception
+from paddysim.loop import pipeline, runner
 from paddysim.scenario import load_scenario
 
 GOAL_FPS = 15.0
@@ -43,7 +43,7 @@ def _replay(recorded: Path, out: Path) -> dict:
     """Replay ``recorded`` with the default tracker settings into ``out``."""
     import time
 
-    from paddysim.replay import replay_run
+    from paddysim.loop.replay import replay_run
 
     t0 = time.perf_counter()
     report = replay_run(recorded, out, pipeline.default_config(),

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import argparse
 
-from paddysim import groundtruth
 from paddysim.bench.common import emit, machine, median_ms
 from paddysim.scenario.loader import Scenario
 from paddysim.scenario.schema import SCHEMA, _Validator
+from paddysim.sensors import groundtruth
 from paddysim.world.field import FieldConfig
 from paddysim.world.world import World
 

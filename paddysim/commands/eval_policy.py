@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from paddysim.settings import apply_settings
+from paddysim.util.settings import apply_settings
 from perception.errors import InputError
 
 OBS = ("ground_truth", "tracks", "image", "pem")
@@ -65,8 +65,8 @@ def env_config(args: argparse.Namespace) -> dict:
 
 def main(args: argparse.Namespace) -> int:
     from paddysim.envs import evaluate, policies
-    from paddysim.fileio import write_json_atomic
     from paddysim.scenario import load_scenario
+    from paddysim.util.fileio import write_json_atomic
 
     if args.name.endswith(".zip"):
         from paddysim.rl.saved import env_overrides, read_meta

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import argparse
 
-from paddysim import pipeline
-from paddysim.settings import apply_settings
+from paddysim.loop import pipeline
+from paddysim.util.settings import apply_settings
 from perception.clitools import add_scoring_arguments, positive
 
 __all__ = ["add_perception_arguments", "add_scoring_arguments", "config_from_flags",
@@ -31,7 +31,7 @@ def add_perception_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def config_from_flags(args: argparse.Namespace) -> dict:
-    """The perception settings from the flags (see :func:`paddysim.pipeline.default_config`);
+    """The perception settings from the flags (see :func:`paddysim.loop.pipeline.default_config`);
     ``--set`` is applied last."""
     config = pipeline.default_config()
     config["detector"]["kind"] = args.detector

@@ -47,10 +47,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def fit_main(args: argparse.Namespace) -> int:
-    from paddysim.fileio import write_json_atomic
     from paddysim.pem.fit import fit
     from paddysim.pem.model import PerceptionErrorModel
     from paddysim.pem.report import summary
+    from paddysim.util.fileio import write_json_atomic
     from perception.errors import InputError
 
     if not 0.0 < args.match_iou < 1.0:
@@ -87,11 +87,11 @@ def validate_main(args: argparse.Namespace) -> int:
 
     from paddysim.commands.eval_policy import env_config
     from paddysim.envs import family, policies
-    from paddysim.fileio import write_json_atomic
     from paddysim.pem import validate
     from paddysim.pem.model import DEFAULT_FILE, PerceptionErrorModel
     from paddysim.rl.saved import read_meta
     from paddysim.scenario import load_scenario
+    from paddysim.util.fileio import write_json_atomic
     from perception.errors import InputError
 
     names = _list(args.policies, "--policies")

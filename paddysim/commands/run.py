@@ -6,13 +6,13 @@ import argparse
 import re
 from pathlib import Path
 
-from paddysim import pipeline, runner
 from paddysim.commands.options import (
     add_perception_arguments,
     add_scoring_arguments,
     config_from_flags,
     positive,
 )
+from paddysim.loop import pipeline, runner
 from paddysim.scenario import load_scenario
 from perception.errors import InputError
 
@@ -81,7 +81,7 @@ def _out_dir(args: argparse.Namespace, scenario) -> Path:
 
 
 def _replay(args: argparse.Namespace, config: dict, options: runner.RunOptions):
-    from paddysim.replay import RecordedRun, check_scenario, replay_run
+    from paddysim.loop.replay import RecordedRun, check_scenario, replay_run
 
     for flag, given in (("--seed", args.seed is not None), ("--duration", args.duration),
                         ("--size", args.size), ("--no-reflection", args.no_reflection),
@@ -102,7 +102,7 @@ def _replay(args: argparse.Namespace, config: dict, options: runner.RunOptions):
 def make_perception(config: dict, seed: int, overlap: bool):
     """The perception stage of a run: inline, or in a worker beside the renderer."""
     if overlap:
-        from paddysim.overlap import OverlappedPerception
+        from paddysim.loop.overlap import OverlappedPerception
 
         config["detector"]["threads"] = 1  # one core each: the renderer and the network
         return OverlappedPerception(config, seed, threads=1)

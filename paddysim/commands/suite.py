@@ -10,8 +10,9 @@ import argparse
 from datetime import datetime
 from pathlib import Path
 
-from paddysim import runner, suite
 from paddysim.commands.options import add_perception_arguments, config_from_flags
+from paddysim.evaluation import suite
+from paddysim.loop import runner
 from paddysim.scenario import available, load_scenario
 from perception.errors import InputError
 
@@ -46,7 +47,7 @@ def main(args: argparse.Namespace) -> int:
     scenarios = select(args)
     config = config_from_flags(args)
     if args.compare:  # bad input before any run
-        from paddysim.compare import parse_compare
+        from paddysim.evaluation.compare import parse_compare
 
         parse_compare(args.compare, config)
     out = Path(args.out) if args.out else \
@@ -70,7 +71,7 @@ def _compare(args: argparse.Namespace, scenarios: list, out: Path, config: dict,
              options: runner.RunOptions) -> int:
     """``--compare``: exit 0, or 1 when a scenario crashed (expectations are reported in
     the per-setting summaries, not gated: they are the default tracker's)."""
-    from paddysim import compare
+    from paddysim.evaluation import compare
 
     key, values = compare.parse_compare(args.compare, config)
     data = compare.run_compare(scenarios, out, config, options, key, values)

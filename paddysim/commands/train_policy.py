@@ -44,11 +44,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from paddysim import pipeline
     from paddysim.envs import family
     from paddysim.envs.config import merge
+    from paddysim.loop import pipeline
     from paddysim.scenario import load_scenario
-    from paddysim.settings import parse_value
+    from paddysim.util.settings import parse_value
 
     try:
         import stable_baselines3  # noqa: F401

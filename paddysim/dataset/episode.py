@@ -18,16 +18,16 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from paddysim import groundtruth
-from paddysim.camera import ImageEffects
 from paddysim.dataset import imaging, labels
 from paddysim.dataset.randomize import EpisodePlan, plan_episode
-from paddysim.fileio import write_bytes_atomic, write_text_atomic
-from paddysim.rng import stream
+from paddysim.sensors import groundtruth
+from paddysim.sensors.camera import ImageEffects
+from paddysim.util.fileio import write_bytes_atomic, write_text_atomic
+from paddysim.util.rng import stream
 from paddysim.world.bullet import p
 from paddysim.world.meshes import ObjCache
 from paddysim.world.world import World
-from perception.tracking.crops import box_slices
+from perception.appearance.crops import box_slices
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ from pathlib import Path
 from paddysim.dataset import GENERATOR_VERSION
 from paddysim.dataset.episode import Job, record_path, render_episode
 from paddysim.dataset.summary import load_records, write_summary
-from paddysim.fileio import write_json_atomic
+from paddysim.util.fileio import write_json_atomic
 from perception.errors import InputError
 
 FORMATS = ("yolo", "voc", "coco")

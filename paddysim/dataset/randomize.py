@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paddysim.rng import stream
 from paddysim.scenario.loader import Scenario
 from paddysim.scenario.schema import validate
+from paddysim.util.rng import stream
 
 MOUNT_FORWARD = 1.72  # m: camera ahead of the rear axle (CameraConfig.mount_forward)
 

@@ -13,7 +13,7 @@ import yaml
 from paddysim.dataset import GENERATOR_VERSION, labels
 from paddysim.dataset.imaging import IMAGE_RANGES
 from paddysim.dataset.randomize import RANGES
-from paddysim.fileio import write_json_atomic, write_text_atomic
+from paddysim.util.fileio import write_json_atomic, write_text_atomic
 from perception import CLASS_NAMES
 
 TRAIN_SPLIT = 0.65  # the paper's 65/35 split; the trainer shuffles with ``seed``

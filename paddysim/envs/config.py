@@ -8,7 +8,7 @@ known ones, so a typo never silently falls back to a default.
 
 from __future__ import annotations
 
-from paddysim.pipeline import merge_config
+from paddysim.loop.pipeline import merge_config
 from perception.errors import InputError
 
 OBS_MODES = ("ground_truth", "tracks", "image", "pem")
@@ -61,7 +61,7 @@ def default_config() -> dict:
             "clearance": 1.5,  # m beside the machine's side they step to
             "speed": 1.0,  # m/s
         },
-        # perception settings for obs="tracks" (see paddysim.pipeline.default_config); the
+        # perception settings for obs="tracks" (see paddysim.loop.pipeline.default_config); the
         # detector defaults to the noisy oracle when the shipped YOLO weights are missing.
         # Key "pem": the perception error model file for obs="pem" (default: the shipped
         # assets/pem/pem.json)
@@ -141,4 +141,4 @@ def check(cfg: dict) -> None:
     _number(cfg, "step_aside.speed", 0.05, 3.0)
     if cfg["perception"] is not None and not isinstance(cfg["perception"], dict):
         raise InputError("PaddyAvoid config: perception must be a mapping of pipeline "
-                         "settings (see paddysim.pipeline.default_config)")
+                         "settings (see paddysim.loop.pipeline.default_config)")

@@ -46,7 +46,7 @@ def image_space(width: int, height: int) -> spaces.Box:
 
 def camera_pose(cam_cfg, machine_xy: np.ndarray, yaw: float,
                 mount: np.ndarray | None = None) -> np.ndarray:
-    """world_from_camera (4, 4) for a :class:`paddysim.camera.CameraConfig` on the machine
+    """world_from_camera (4, 4) for a :class:`paddysim.sensors.camera.CameraConfig` on the machine
     (the same geometry as ``Camera.pose``, without a renderer); ``mount`` caches
     ``cam_cfg.mount_rotation()``."""
     c, s = np.cos(yaw), np.sin(yaw)

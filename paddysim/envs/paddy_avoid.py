@@ -10,8 +10,6 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from paddysim import groundtruth
-from paddysim import pipeline as perception_pipeline
 from paddysim.envs import family
 from paddysim.envs import memory as blind_memory
 from paddysim.envs import observation as ob
@@ -20,10 +18,12 @@ from paddysim.envs.geometry import FRONT, REAR
 from paddysim.envs.randomize import jitter
 from paddysim.envs.reward import StepOutcome, is_collision, reward
 from paddysim.envs.step_aside import StepAside
+from paddysim.loop import pipeline as perception_pipeline
 from paddysim.pem.model import PerceptionErrorModel
 from paddysim.pem.sampler import PemTracks
-from paddysim.rng import stream
 from paddysim.scenario import Scenario, load_scenario
+from paddysim.sensors import groundtruth
+from paddysim.util.rng import stream
 from paddysim.world.world import World
 from perception.errors import InputError
 

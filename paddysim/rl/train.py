@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from paddysim.fileio import write_json_atomic
 from paddysim.rl.saved import META
+from paddysim.util.fileio import write_json_atomic
 
 NET_ARCH = [64, 64]
 N_STEPS = 1024  # agent steps per rollout, over all envs

@@ -17,7 +17,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
-from paddysim.settings import parse_value
+from paddysim.util.settings import parse_value
 from perception.errors import InputError
 from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
 
@@ -75,7 +75,7 @@ def parse_settings(items: Sequence[str]) -> dict[str, list]:
 
 def check_setting_keys(settings: dict[str, list]) -> None:
     """InputError naming the first key that the perception config does not have."""
-    from paddysim import pipeline
+    from paddysim.loop import pipeline
 
     for key, values in settings.items():
         try:

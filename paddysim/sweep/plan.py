@@ -106,7 +106,7 @@ def _replay_plan(dirs: Sequence[str], out_dir: str | os.PathLike, settings: Sequ
                  frames: int | None, min_visibility: float, min_height: float,
                  keep_files: bool) -> SweepPlan:
     """One run per recorded folder × tracker-setting combination."""
-    from paddysim.replay import RecordedRun
+    from paddysim.loop.replay import RecordedRun
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -140,7 +140,7 @@ def _replay_plan(dirs: Sequence[str], out_dir: str | os.PathLike, settings: Sequ
 def check_weights(specs: Sequence[RunSpec]) -> None:
     """InputError when a run would use the YOLO detector and its weights are missing (the
     one failure every such run would share, so it is caught before anything runs)."""
-    from paddysim import pipeline
+    from paddysim.loop import pipeline
     from paddysim.sweep.worker import sweep_config
 
     seen: set[str] = set()

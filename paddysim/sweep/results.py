@@ -23,7 +23,7 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from paddysim.fileio import atomic_path, write_text_atomic
+from paddysim.util.fileio import atomic_path, write_text_atomic
 
 HEAD = ("run_key", "scenario", "seed")
 DETECTION = ("mIoU", "mIoU_matched", "precision", "recall", "AP50")

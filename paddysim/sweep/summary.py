@@ -14,8 +14,8 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from paddysim.fileio import write_text_atomic
 from paddysim.sweep.results import setting_columns
+from paddysim.util.fileio import write_text_atomic
 
 TABLE_FIGURES = ("mIoU", "AP50", "precision", "recall", "MOTA", "IDF1", "HOTA", "IDSW",
                  "FP", "FN", "e2e_fps")

@@ -59,7 +59,7 @@ def pin_threads() -> None:
 
 def sweep_config(settings: dict) -> dict:
     """The default perception config with the sweep defaults and ``settings`` applied."""
-    from paddysim import pipeline
+    from paddysim.loop import pipeline
 
     config = pipeline.default_config()
     for key, value in {**SWEEP_DEFAULTS, **settings}.items():
@@ -104,7 +104,7 @@ def run_one(spec: RunSpec | dict) -> dict:
     run_dir = Path(spec.run_dir) if spec.run_dir else None
     try:
         pin_threads()
-        from paddysim import pipeline, runner
+        from paddysim.loop import pipeline, runner
 
         options = runner.RunOptions(frames=spec.options.frames, video=spec.video,
                                     draw_gt=False, progress=False, plots=False,
@@ -114,7 +114,7 @@ def run_one(spec: RunSpec | dict) -> dict:
 
         def execute(where) -> dict:
             if spec.replay:
-                from paddysim.replay import replay_run
+                from paddysim.loop.replay import replay_run
 
                 return replay_run(spec.replay, where, config, options)
             scenario = _scenario(spec)

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paddysim.camera import Camera, CameraConfig, Frame
-from paddysim.rng import stream
 from paddysim.scenario import Scenario
+from paddysim.sensors.camera import Camera, CameraConfig, Frame
+from paddysim.util.rng import stream
 from paddysim.world import yielding
 from paddysim.world.actor import Actor, make_actor
 from paddysim.world.body import KinematicBody

@@ -13,15 +13,15 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from perception.appearance.histogram import HistogramEncoder
 from perception.tracking.config import TrackerConfig
 from perception.tracking.ground_projection import CameraModel
-from perception.tracking.histogram import HistogramEncoder
 from perception.tracking.preprocessing import non_max_suppression, preprocess
 from perception.tracking.track import TrackOutput, TrackState
 from perception.tracking.tracker import Tracker
 
 if TYPE_CHECKING:
-    from perception.tracking.encoder import AppearanceEncoder
+    from perception.appearance.encoder import AppearanceEncoder
 
 __all__ = [
     "AppearanceEncoder",
@@ -38,7 +38,7 @@ __all__ = [
 
 def __getattr__(name: str) -> Any:
     if name == "AppearanceEncoder":
-        from perception.tracking.encoder import AppearanceEncoder
+        from perception.appearance.encoder import AppearanceEncoder
 
         return AppearanceEncoder
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -114,7 +114,7 @@ def _track(args: argparse.Namespace) -> int:
 
 
 def _train_encoder(args: argparse.Namespace) -> int:
-    from perception.tracking.encoder_train import TrainConfig, train_to_folder
+    from perception.appearance.encoder_train import TrainConfig, train_to_folder
 
     names = ("epochs", "batch_size", "lr", "loss", "held_out", "seed", "threads", "sampler",
              "crops_per_identity", "init")

@@ -2,7 +2,7 @@
 
 On a machine the camera's pose change between two frames is known (GPS heading,
 odometry, an IMU); the caller turns it into a 3×3 image transform ``H`` that maps pixel
-``(u, v, 1)`` of frame ``k - 1`` to frame ``k`` (``paddysim.ego_motion`` does it from the
+``(u, v, 1)`` of frame ``k - 1`` to frame ``k`` (``paddysim.sensors.ego_motion`` does it from the
 simulated camera pose). Before the Kalman prediction of frame ``k`` the tracker moves each
 track's state through ``H``: the box centre is mapped, its size is scaled by how ``H``
 stretches the box's vertical centre line, and its velocity is the difference of the mapped

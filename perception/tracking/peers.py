@@ -79,8 +79,8 @@ def run_peer(kind: str, config, frames: Sequence[Frame]) -> list[tuple]:
 def run_ours(kind: str, config, frames: Sequence[Frame]) -> list[tuple]:
     """The same rows from our tracker of ``kind`` with ``config`` (float32 boxes, as the
     peer's ``sv.Detections`` hold them)."""
-    from perception.tracking.bytetrack import ByteTracker
-    from perception.tracking.sort import SortTracker
+    from perception.tracking.variants.bytetrack import ByteTracker
+    from perception.tracking.variants.sort import SortTracker
 
     tracker = {"sort": SortTracker, "bytetrack": ByteTracker}[kind](config)
     rows = []

@@ -82,13 +82,13 @@ def _deepsort(config: dict) -> BuiltinTracker:
 
 
 def _strongsort(config: dict) -> BuiltinTracker:
-    from perception.tracking.strongsort import StrongSortConfig, StrongSortTracker
+    from perception.tracking.variants.strongsort import StrongSortConfig, StrongSortTracker
 
     return _built(lambda: StrongSortTracker(StrongSortConfig(**_pick(StrongSortConfig, config))))
 
 
 def _sort(config: dict) -> BuiltinTracker:
-    from perception.tracking.sort import SortConfig, SortTracker
+    from perception.tracking.variants.sort import SortConfig, SortTracker
 
     cfg = _pick(SortConfig, config)
     cfg.setdefault("new_track_confidence", cfg.get("min_confidence", 0.25))
@@ -96,7 +96,7 @@ def _sort(config: dict) -> BuiltinTracker:
 
 
 def _bytetrack(config: dict) -> BuiltinTracker:
-    from perception.tracking.bytetrack import ByteTrackConfig, ByteTracker
+    from perception.tracking.variants.bytetrack import ByteTrackConfig, ByteTracker
 
     return _built(lambda: ByteTracker(ByteTrackConfig(**_pick(ByteTrackConfig, config))))
 

@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from paddysim.scenario import load_scenario
-from paddysim.settings import parse_value
+from paddysim.util.settings import parse_value
 from paddysim.world import egl_shadow
 from paddysim.world.bullet import egl_plugin_path
 from perception.errors import InputError

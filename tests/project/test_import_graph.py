@@ -91,14 +91,14 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 def test_no_import_circle_among_the_projects_modules():
     graph = import_graph()
-    assert len(graph) > 100 and "paddysim.runner" in graph
+    assert len(graph) > 100 and "paddysim.loop.runner" in graph
     found = cycles(graph)
     assert found == [], "import circles: " + "; ".join(" ↔ ".join(c) for c in found)
 
 
 def test_the_runner_knows_neither_the_pipeline_nor_the_overlap():
-    deps = import_graph()["paddysim.runner"]
-    assert "paddysim.pipeline" not in deps and "paddysim.overlap" not in deps
+    deps = import_graph()["paddysim.loop.runner"]
+    assert "paddysim.loop.pipeline" not in deps and "paddysim.loop.overlap" not in deps
 
 
 def test_perception_never_imports_paddysim():

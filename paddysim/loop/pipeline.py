@@ -1,0 +1,107 @@
+"""Perception on simulated frames: detector (YOLO, ONNX, a plug-in or the oracle) →
+appearance → tracker, built by :func:`perception.build.build_stack`.
+
+``default_config()`` lists every setting (highway-env style): perception's own plus the
+``oracle`` group; ``build(config, seed)`` merges the user's partial config and returns a
+:class:`PerceptionPipeline`, a callable ``(frame, ground_truth) -> FrameResult`` that also
+keeps per-stage timings. Keys such as ``detector.conf_threshold`` or ``tracker.max_age``
+are what ``paddysim sweep --set`` changes.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import fields
+
+from paddysim.loop.oracle import OracleConfig, OracleDetector
+from paddysim.loop.stage import FrameResult
+from paddysim.sensors.ego_motion import EgoMotion
+from paddysim.util.rng import stream
+from perception import assets
+from perception import build as perception_build
+from perception.build import merge_config as _merge
+from perception.build import set_dotted
+from perception.errors import InputError
+
+DEFAULT_WEIGHTS = assets.DETECTOR_WEIGHTS
+DEFAULT_ENCODER = assets.ENCODER_WEIGHTS
+
+__all__ = ["DEFAULT_ENCODER", "DEFAULT_WEIGHTS", "PerceptionPipeline", "build",
+           "default_config", "merge_config", "recorded_settings", "set_dotted"]
+
+
+def default_config() -> dict:
+    """Every perception setting with its default (perception's and the oracle's)."""
+    config = perception_build.default_config()
+    config["oracle"] = {f.name: f.default for f in fields(OracleConfig)}
+    return config
+
+
+def recorded_settings(config: dict) -> dict:
+    """What a run records as ``report.json``'s ``perception.settings``: the full perception
+    ``config`` with the files it used named (weights left at null are the shipped ones), so
+    that a run folder says which detector produced its det.txt."""
+    # through JSON (anything else as its text): a setting given from Python as, say, a
+    # numpy number must not fail the report at the end of a run
+    out = json.loads(json.dumps(config, default=str))
+    det, enc = out.get("detector", {}), out.get("encoder", {})
+    if det.get("kind") == "yolo" and not det.get("weights"):
+        det["weights"] = str(DEFAULT_WEIGHTS)
+    if enc.get("kind") in ("auto", "cnn") and not enc.get("weights") and DEFAULT_ENCODER.is_file():
+        enc["weights"] = str(DEFAULT_ENCODER)
+    return out
+
+
+def merge_config(user: dict | None, base: dict | None = None, where: str = "config") -> dict:
+    """``base`` (default: :func:`default_config`) updated with ``user``; unknown keys are an
+    InputError naming the key."""
+    return _merge(user, base if base is not None else default_config(), where)
+
+
+class PerceptionPipeline:
+    """Detector → encoder → tracker for one run (a :class:`perception.stack.PerceptionStack`
+    fed with simulator frames; the oracle detector reads the frame's ground truth)."""
+
+    def __init__(self, config: dict, seed: int) -> None:
+        self.config = config
+        self.settings = recorded_settings(config)  # report.json's perception.settings
+        self.kind = config["detector"]["kind"]
+        self.oracle = None
+        if self.kind == "oracle":
+            try:
+                oracle_cfg = OracleConfig(**config["oracle"])
+            except TypeError as err:
+                raise InputError(f"oracle settings: {err}") from None
+            self.oracle = OracleDetector(oracle_cfg, stream(seed, "oracle"))
+        self.stack = perception_build.build_stack(config, with_detector=self.oracle is None)
+        self.tracker = self.stack.tracker
+        self.encoder = self.stack.describe
+        # the camera's image motion between frames, from its pose (tracker.ego_motion)
+        self.ego_motion = EgoMotion() if config["tracker"]["ego_motion"] and \
+            self.tracker is not None else None
+        self.info = {"detector": self.stack.detector_name, "encoder": self.stack.encoder_name,
+                     "tracker": self.stack.tracker_name}
+
+    @property
+    def encoder_name(self) -> str:
+        return self.info["encoder"]
+
+    def __call__(self, frame, gts: list) -> FrameResult:
+        from perception.tracking import CameraModel
+
+        given = None
+        if self.oracle is not None:
+            given = self.oracle(frame.rgb.shape[1], frame.rgb.shape[0], gts)
+        if self.ego_motion is not None:
+            self.tracker.apply_ego_motion(self.ego_motion(frame))
+        out = self.stack.step(frame.rgb, given,
+                              camera=CameraModel(frame.K, frame.world_from_camera))
+        return FrameResult(out.detections, out.tracks, out.features)
+
+    def timing_ms(self) -> dict[str, float]:
+        """Median ms per frame of each stage."""
+        return self.stack.timing_ms()
+
+
+def build(config: dict | None, seed: int) -> PerceptionPipeline:
+    return PerceptionPipeline(merge_config(config), seed)

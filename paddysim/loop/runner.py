@@ -1,0 +1,170 @@
+"""The closed loop of one scenario: step the world, render each camera frame, take its
+ground truth, (optionally) run perception on it, and write the run folder.
+
+Run folder (``runs/NAME-STAMP/`` by default): ``scenario.yaml`` (resolved), ``gt.txt``
+(MOTChallenge), ``gt.jsonl`` (every ground-truth field, one actor-frame per line),
+``video.mp4`` and ``report.json``; perception adds ``det.txt`` and ``tracks.txt``.
+Files are written under temporary names and renamed when the run completes, so an
+interrupted run leaves no half-written file under a final name.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+
+from paddysim.evaluation.scoring import RunRecorder, score_run, write_plots
+from paddysim.loop import video
+from paddysim.loop.sources import FrameSource, WorldSource
+from paddysim.loop.stage import FrameResult, as_stage
+from paddysim.scenario import Scenario
+from paddysim.util.fileio import temp_path_for, write_json_atomic, write_text_atomic
+from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
+from perception.mot_io import detection_lines, gt_line, track_lines
+
+__all__ = ["FrameResult", "RunOptions", "default_run_dir", "frame_count", "run"]
+
+
+@dataclass
+class RunOptions:
+    """What to run and write. ``frames`` wins over the scenario's duration."""
+
+    frames: int | None = None
+    video: bool = True
+    draw_gt: bool = True
+    progress: bool | None = None  # None: a bar when stderr is a terminal
+    min_visibility: float = MIN_VISIBILITY  # ground truth below is "don't care" in the scores
+    min_height: float = MIN_HEIGHT  # px
+    plots: bool = True
+
+
+def default_run_dir(scenario: Scenario, root: str | Path = "runs", suffix: str = "") -> Path:
+    """``runs/NAME-STAMP[SUFFIX]`` (``-1``, ``-2`` … appended while it exists)."""
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    base = Path(root) / f"{scenario.name}-{stamp}{suffix}"
+    out, k = base, 1
+    while out.exists():
+        out, k = Path(f"{base}-{k}"), k + 1
+    return out
+
+
+def frame_count(scenario: Scenario, options: RunOptions) -> int:
+    if options.frames is not None:
+        return int(options.frames)
+    return max(1, int(round(scenario.duration * scenario.data["camera"]["rate"])))
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool | None, label: str) -> None:
+        enabled = sys.stderr.isatty() if enabled is None else enabled
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=label, unit="frame", leave=False)
+
+    def update(self) -> None:
+        if self.bar is not None:
+            self.bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = None,
+        perception=None, source: FrameSource | None = None) -> dict:
+    """Run ``scenario`` into ``out_dir`` and return the report (also in report.json).
+
+    ``perception``: None (ground truth only), a :class:`paddysim.loop.stage.PerceptionStage`
+    (inline, overlapped, replay …) or a callable ``(frame, gts) -> FrameResult`` (run
+    inline, e.g. a :class:`paddysim.loop.pipeline.PerceptionPipeline`). ``source``: where frames
+    and their ground truth come from (default: the world, rendered; a replay passes the
+    recorded run's).
+    """
+    options = options or RunOptions()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    n_frames = frame_count(scenario, options)
+    source = source if source is not None else WorldSource(scenario)
+    n_frames = source.frame_limit(n_frames)
+    write_text_atomic(out / "scenario.yaml", scenario.to_yaml())
+    paths = {name: out / name for name in ("gt.txt", "gt.jsonl", "det.txt", "tracks.txt",
+                                           "video.mp4")}
+    partial = {name: temp_path_for(path) for name, path in paths.items()}
+    gt_lines: list[str] = []
+    stage = as_stage(perception)
+    settings = getattr(perception, "settings", None)  # the perception settings, when known
+    writers = {name: open(partial[name], "w", encoding="utf-8")  # noqa: SIM115
+               for name in ("gt.jsonl",) + (("det.txt", "tracks.txt") if stage else ())}
+    vid = video.VideoWriter(partial["video.mp4"], scenario.data["camera"]["rate"]) \
+        if options.video and source.has_images else None
+    progress = _Progress(n_frames, options.progress, scenario.name)
+    recorder = RunRecorder()
+
+    def emit(frame, gts: list, result: FrameResult | None) -> None:
+        if result is not None:
+            _write_perception(writers, frame.index + 1, result)
+            recorder.add(frame.index + 1, gts, result.detections, result.tracks)
+        if vid is not None:
+            img = frame.rgb.copy()
+            if options.draw_gt:
+                video.draw_ground_truth(img, gts)
+            if result is not None:
+                video.draw_detections(img, result.detections)
+                video.draw_tracks(img, result.tracks)
+            vid.write(img)
+        progress.update()
+
+    loop_start = time.perf_counter()
+    try:
+        for frame, gts in source.frames(n_frames):
+            gt_lines.extend(gt_line(g.frame, g.actor_id, g.box, g.class_id, g.visibility)
+                            for g in gts if g.box is not None)
+            for g in gts:
+                writers["gt.jsonl"].write(json.dumps(g.to_json()) + "\n")
+            done = stage.submit(frame, gts) if stage else [(frame, gts, None)]
+            for item in done:
+                emit(*item)
+        for item in (stage.flush() if stage else []):
+            emit(*item)
+        loop_s = time.perf_counter() - loop_start
+    finally:
+        progress.close()
+        source.close()
+        if stage:
+            stage.close()
+        for fh in writers.values():
+            fh.close()
+        if vid is not None:
+            vid.close()
+    partial["gt.txt"].write_text("\n".join(gt_lines) + ("\n" if gt_lines else ""))
+    for name in list(writers) + ["gt.txt"] + (["video.mp4"] if vid is not None else []):
+        partial[name].replace(paths[name])
+    report = {"scenario": scenario.name, "seed": scenario.seed, "frames": n_frames,
+              "timing": {**source.timing(), "e2e_fps": round(n_frames / max(loop_s, 1e-9), 2)}}
+    if stage:
+        report["timing"].update(stage.timing_ms())
+        report["timing"]["overlapped"] = bool(getattr(stage, "overlapped", False))
+        report["perception"] = dict(stage.info)
+        if settings is not None:
+            report["perception"]["settings"] = settings
+        scores = score_run(recorder, options.min_visibility, options.min_height,
+                           with_tracks=stage.info.get("tracker", "none") != "none")
+        report.update(scores)
+        if options.plots:
+            report["plots"] = write_plots(recorder, out, options.min_visibility,
+                                          options.min_height)
+    write_json_atomic(out / "report.json", report)
+    return report
+
+
+def _write_perception(writers: dict, frame_no: int, result: FrameResult) -> None:
+    for line in detection_lines(frame_no, result.detections, result.features):
+        writers["det.txt"].write(line + "\n")
+    for line in track_lines(frame_no, result.tracks):
+        writers["tracks.txt"].write(line + "\n")
