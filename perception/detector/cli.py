@@ -41,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="k-means over the training labels, the config's defaults, those of "
                          "the --init weights in pixels (the default with --init: "
                          "fine-tuning), or those rescaled by the width ratio (init-scaled: "
-                         "what --init did before 2026-12-17, kept to remake older files)")
+                         "kept to remake the files trained that way)")
     tr.add_argument("--threads", type=int, default=2, help="torch threads")
     tr.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                     help="bf16: bfloat16 autocast (needs a CPU with AVX512-BF16 or AMX)")

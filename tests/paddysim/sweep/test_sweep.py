@@ -4,6 +4,7 @@ resume, a failing setting recorded), bad input, and the Ray backend when Ray is 
 from __future__ import annotations
 
 import csv
+import sys
 from pathlib import Path
 
 import pytest
@@ -107,9 +108,12 @@ def test_bad_input_exits_2_before_anything_runs(tmp_path, capsys, args):
     assert not out.exists()
 
 
-@pytest.mark.skipif(ray_available(), reason="ray is installed here")
-def test_ray_backend_without_ray_is_bad_input(tmp_path):
+def test_ray_backend_without_ray_is_bad_input(tmp_path, monkeypatch, capsys):
+    # Ray hidden from the import system: the backend is refused before anything runs
+    monkeypatch.setitem(sys.modules, "ray", None)
     assert cli.main([*BASE, "--backend", "ray", "--out", str(tmp_path / "s")]) == 2
+    assert "Ray is not installed" in capsys.readouterr().err
+    assert not (tmp_path / "s").exists()
 
 
 # --- the local backend ---------------------------------------------------------------------

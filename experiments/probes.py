@@ -1,6 +1,7 @@
-"""``make models`` steps that measure the shipped detector without replacing it (#14,
-2026-12-17, third session): the capacity A/B, Table 3 under the sim recipe, and where the
-misses are. Their figures are in the card's notes (``assets/models/notes/sim43.md``).
+"""Probe steps of the lab (``python -m experiments.lab --step NAME``) that measure the
+shipped detector without replacing it: the capacity A/B, Table 3 under the sim recipe,
+where the misses are, and the rest below. Every output lies under the data folder; their
+figures are in the card's notes (``assets/models/notes/sim43.md``).
 
 - ``cap-narrow`` / ``cap-wide``: two more epochs of the sim recipe from the 4:3 file
   on the same two pools, once at its own width and once as ``yolov3-paddy-lite-wide``
@@ -21,10 +22,10 @@ misses are. Their figures are in the card's notes (``assets/models/notes/sim43.m
 - ``objpos-thresholds``: the tracker's ``min_confidence`` swept over replays of
   ``objpos-loop`` (the scenes' own seeds, where it was tuned); ``objpos-seeds`` records
   the same scenes at two other seeds with both files, and ``objpos-seeds-thresholds``
-  sweeps the same values there (fifth session: the check on seeds the tuning never saw).
+  sweeps the same values there (the check on seeds the tuning never saw).
 - ``fit-600-data`` / ``fit-600`` / ``fit-600-eval``: how much of 600 images (200 scenes)
   the 4:3 file can fit: flips only, no weight average, 600 steps; scored on 300 of its own
-  training images and on the held-out sets (fifth session). ``fit-3000-*``: the same at
+  training images and on the held-out sets. ``fit-3000-*``: the same at
   5× the images and the same views per image (3,000 images of seed 32, 3,000 steps): the
   test between too little variety and an irreducible scatter.
 - ``pool-14`` / ``box-ctl`` / ``box-4x`` / ``box-eval``: one epoch (560 steps) of the sim

@@ -1,12 +1,11 @@
-"""The model card of a ``--recipe sim`` fine-tuning (``make models``' ``paddy-lite-sim``
-stage): its recipe, the held-out figures by class and box height, the A/B rows, the notes
-measured beside the chain, then the earlier stages' card."""
+"""The note of a ``--recipe sim`` fine-tuning (the ``paddy-lite-sim`` stage of ``make
+models``): its recipe, the held-out figures by class and box height and the A/B rows; and
+the held-out table rows the shipped card shares."""
 
 from __future__ import annotations
 
 import csv
 import json
-import shutil
 from pathlib import Path
 
 
@@ -28,23 +27,18 @@ _AB_LABELS = {"shipped": "start: the -d file, untrained", "paper": "paper recipe
               "`last.pt`)"}
 
 
-def write_sim_card(data: Path, out: Path, log: dict, pool_images: int) -> None:
-    """The card of a ``--recipe sim`` fine-tuning: its recipe, the A/B table and held-out
-    figures by class and box height, then the earlier stages' card."""
+def write_sim_card(data: Path, path: Path, log: dict, pool_images: int) -> None:
+    """The note of a ``--recipe sim`` fine-tuning (``data/yolov3-paddy-lite-sim``): its
+    recipe, the held-out figures by class and box height and the A/B rows, written to
+    ``path``. Ships nothing."""
     train_dir = data / "yolov3-paddy-lite-sim"
     summary = json.loads((train_dir / "summary.json").read_text())
-    text = (out / "yolov3-paddy-lite.md").read_text()
-    marker = "## Earlier stages (the weights this one was fine-tuned from)\n\n"
-    # the card of the -d stage, whether or not this card was written before
-    earlier = text.split(marker, 1)[1] if marker in text else text.split("\n", 2)[2]
-    shutil.copyfile(train_dir / "best.pt", out / "yolov3-paddy-lite.pt")
-    shutil.copyfile(train_dir / "loss.png", out / "yolov3-paddy-lite-loss.png")
     with open(train_dir / "history.csv") as fh:
         rows = list(csv.DictReader(fh))
     minutes = sum(float(r["seconds"]) for r in rows) / 60
     best = summary["best_val_metrics"]
     lines = [
-        "# Model card: `yolov3-paddy-lite.pt`", "",
+        "# The 416 px sim-recipe stage (`yolov3-paddy-lite-sim`)", "",
         "- **Network**: `yolov3-paddy-lite` (improved, 2 scales (13, 26)), input "
         f"{summary['img_size']} px, box centres decode with `xy_scale` 2 (see "
         "`perception/detector/decode.py`).",
@@ -52,13 +46,12 @@ def write_sim_card(data: Path, out: Path, log: dict, pool_images: int) -> None:
         f"- **Data**: `{log['data-sim']['command']}` — {pool_images} images of "
         f"{pool_images // 3} fresh randomised scenes, 3 frames each; validation on 300 "
         "images of whole scenes (`--split-block 3`).",
-        "- **Started from** the previous shipped file (the `-d` stage below).",
+        "- **Started from** the `-d` stage.",
         f"- **Epochs**: {summary['epochs_run']} (cosine schedule over {summary['max_epochs']}), "
         f"best epoch {summary['best_epoch']} by validation AP50 / strict mIoU "
         f"({best.get('AP50', 0):.3f} / {best.get('mIoU', 0):.3f}, matched "
         f"{best.get('mIoU_matched', 0):.3f}); {minutes:.0f} min on 2 CPU cores in "
-        f"{summary['precision']} (shared with other work).",
-        "- **Loss curve**: `yolov3-paddy-lite-loss.png`", "",
+        f"{summary['precision']} (shared with other work).", "",
     ]
     heldout = data / "heldout-3-eval.json"
     if heldout.exists() and "heldout-3-eval" in log:
@@ -75,14 +68,9 @@ def write_sim_card(data: Path, out: Path, log: dict, pool_images: int) -> None:
                   "Each row trains one epoch (300 steps of 8 images: 2,400 images of "
                   f"`{log.get('ab-data', {}).get('command', 'ab-data')}`, validation 200) "
                   "from the `-d` file and is scored on the held-out set above "
-                  f"(`make models --step ab-…`; e.g. `{log.get('ab-sim', {}).get('command', '')}`).",
-                  "", *_EVAL_HEAD]
+                  f"(`python -m experiments.lab --step ab-…`; e.g. "
+                  f"`{log.get('ab-sim', {}).get('command', '')}`).", "", *_EVAL_HEAD]
         for k, p in ab_rows:
             lines.append(_eval_row(_AB_LABELS[k], json.loads(p.read_text())["results"][0]))
         lines.append("")
-    notes = data / "sim-card-notes.md"  # the findings measured beside the chain
-    if notes.exists():
-        lines += [notes.read_text().strip(), ""]
-    lines += ["## Earlier stages (the weights this one was fine-tuned from)", "", earlier]
-    (out / "yolov3-paddy-lite.md").write_text("\n".join(lines))
-
+    path.write_text("\n".join(lines))
