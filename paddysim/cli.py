@@ -26,6 +26,8 @@ _COMMAND_MODULES = (
     "paddysim.commands.train_policy",
     "paddysim.commands.misses",
     "paddysim.commands.audit",
+    "paddysim.commands.settings",
+    "paddysim.commands.results",
 )
 
 

@@ -8,6 +8,7 @@ Settings (``default_config()``; ``paddysim`` adds its ``oracle`` group):
 - ``detector.runtime`` (``yolo`` only): ``torch``, or ``onnxruntime``: the weights are
   exported to ONNX when the stack is built and run by onnxruntime: the same boxes (within
   0.5 px), about 1.2× faster end to end on two cores (``perception bench detector``);
+- ``detector.device`` (``yolo``, torch runtime): ``cpu`` (default) or ``cuda``;
 - ``detector.input_size`` (``yolo`` only): the network input, ``null`` (the weights' own),
   a side (``416``) or ``WIDTHxHEIGHT`` (``640x480``: a camera frame at full resolution);
 - ``encoder.kind``: ``auto`` (the shipped CNN if present, else the colour histogram),
@@ -18,12 +19,13 @@ Settings (``default_config()``; ``paddysim`` adds its ``oracle`` group):
 Each group also has ``options``, a free mapping for a plug-in's own settings
 (``--set detector.options.min_height=20``); a plug-in's factory gets its whole group.
 
-Bad settings are an :class:`~perception.errors.InputError` naming the key.
+Every group is declared once in the settings schema (:mod:`perception.settings.groups`;
+``paddysim settings`` prints it): ``default_config()`` and ``merge_config()`` are views of
+it, and a bad key or value is an :class:`~perception.errors.InputError` naming the key.
 """
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 
 from perception import assets
@@ -31,53 +33,31 @@ from perception.detector.input_size import parse_input_size
 from perception.detector.nms import BOX_MERGE, check_box_merge
 from perception.errors import InputError
 from perception.plugins import build_plugin, is_plugin, plugin_name
+from perception.settings.core import Group, defaults, validate
+from perception.settings.groups import PERCEPTION
 from perception.stack import Describe, Detect, PerceptionStack
 from perception.tracking.registry import build_tracker, uses_appearance
 
 ONNX_PREFIX = "onnx:"
 RUNTIMES = ("torch", "onnxruntime")
-# Variant settings (perception.tracking.registry); None = the variant's own default:
-# lambda_motion (deepsort 0, strongsort 0.02), high_confidence / new_track_confidence
-# (bytetrack 0.6 / 0.7; sort starts tracks from min_confidence), ema_alpha, nsa, cascade
-# (strongsort 0.9, true, false). ego_motion: the caller hands the tracker the camera's
-# image motion before each frame (tracker.apply_ego_motion).
-VARIANT_SETTINGS = {"lambda_motion": None, "high_confidence": None,
-                    "new_track_confidence": None, "ema_alpha": None, "nsa": None,
-                    "cascade": None}
+# Variant settings (perception.tracking.registry); None = the variant's own default (see
+# the tracker group of perception.settings.groups)
+VARIANT_SETTINGS = {k: None for k in ("lambda_motion", "high_confidence",
+                                      "new_track_confidence", "ema_alpha", "nsa", "cascade")}
 
 
 def default_config() -> dict:
-    """Every perception setting with its default."""
-    return {
-        "detector": {"kind": "yolo", "weights": None, "conf_threshold": 0.3, "nms_iou": 0.45,
-                     "box_merge": BOX_MERGE, "threads": 2, "precision": "fp32", "runtime": "torch",
-                     "input_size": None, "options": {}},
-        "encoder": {"kind": "auto", "weights": None, "threads": 1, "options": {}},
-        "tracker": {"kind": "deepsort", "min_confidence": 0.3, "max_cosine_distance": 0.2,
-                    "nn_budget": 100, "max_age": 30, "n_init": 3, "max_iou_distance": 0.7,
-                    "nms_max_overlap": 1.0, "min_detection_height": 0.0,
-                    "ego_motion": False, **VARIANT_SETTINGS, "options": {}},
-    }
+    """Every perception setting with its default (the schema's
+    :data:`~perception.settings.groups.PERCEPTION` groups)."""
+    return defaults(PERCEPTION)
 
 
-def merge_config(user: dict | None, base: dict | None = None, where: str = "config") -> dict:
-    """``base`` (default: :func:`default_config`) updated with ``user``; unknown keys are an
-    InputError naming the key."""
-    out = copy.deepcopy(base if base is not None else default_config())
-    free = where.endswith(".options")  # a plug-in's own settings: any key
-    for key, value in (user or {}).items():
-        if free:
-            out[key] = value
-            continue
-        if key not in out:
-            raise InputError(f"{where}: unknown setting {key!r} (known: {', '.join(out)})")
-        if isinstance(out[key], dict):
-            if not isinstance(value, dict):
-                raise InputError(f"{where}: {key} must be a mapping, got {value!r}")
-            out[key] = merge_config(value, out[key], f"{where}.{key}")
-        else:
-            out[key] = value
-    return out
+def merge_config(user: dict | None, base: dict | None = None, where: str = "config",
+                 schema: Group = PERCEPTION, prefix: str = "") -> dict:
+    """``base`` (default: the schema's defaults) updated with ``user``, every value checked
+    against ``schema``: an unknown key, a wrong type, NaN or a value out of range is an
+    InputError naming ``where`` and the key (dotted below ``prefix``)."""
+    return validate(schema, user, where, base=base, prefix=prefix)
 
 
 def set_dotted(config: dict, dotted: str, value) -> None:
@@ -118,7 +98,7 @@ def build_detector(cfg: dict) -> Detect:
     kind = cfg["kind"]
     if kind == "yolo":
         from perception.detector import Detector
-        from perception.detector.detector import check_precision
+        from perception.detector.detector import check_device, check_precision
 
         weights = Path(cfg["weights"]) if cfg.get("weights") else assets.DETECTOR_WEIGHTS
         if not weights.is_file():
@@ -129,17 +109,22 @@ def build_detector(cfg: dict) -> Detect:
             raise InputError(f"detector.runtime: {runtime!r} is not one of {', '.join(RUNTIMES)}")
         size = cfg.get("input_size")
         size = None if size is None else parse_input_size(size, "detector.input_size")
+        device = str(cfg.get("device", "cpu"))
         if runtime == "onnxruntime":
+            if device != "cpu":
+                raise InputError("detector.runtime onnxruntime: runs on the CPU only; "
+                                 f"detector.device is {device!r}")
             if precision != "fp32":
                 raise InputError("detector.runtime onnxruntime: runs fp32 only; "
                                  f"detector.precision is {precision!r}")
             return _exported(weights, cfg, size).detect
-        precision = check_precision(precision, "detector.precision")
+        device = check_device(device, "detector.device")
+        precision = check_precision(precision, "detector.precision", device)
         shape = {} if size is None else {"input_size": size[0], "input_height": size[1]}
         return Detector.from_weights(weights, threads=cfg.get("threads"),
                                      conf_threshold=cfg["conf_threshold"],
                                      nms_iou=cfg["nms_iou"], precision=precision,
-                                     box_merge=_box_merge(cfg), **shape).detect
+                                     box_merge=_box_merge(cfg), device=device, **shape).detect
     if isinstance(kind, str) and kind.startswith(ONNX_PREFIX):
         from perception.detector.onnx_detector import OnnxDetector
 

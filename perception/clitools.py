@@ -9,8 +9,12 @@ one clear paragraph, no traceback), 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import os
+import signal
 import sys
+import threading
 from collections.abc import Callable
 
 from perception.errors import InputError
@@ -33,7 +37,35 @@ def parse(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.N
 def run_cli(prog: str, parser: argparse.ArgumentParser, argv: list[str] | None) -> int:
     """Parse ``argv`` and :func:`dispatch` it: the whole of a ``main``."""
     args = parse(parser, argv)
-    return args if isinstance(args, int) else dispatch(prog, args)
+    if isinstance(args, int):
+        return args
+    with _terminate_as_interrupt():
+        return dispatch(prog, args)
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM (``kill``, a CI timeout) raises KeyboardInterrupt while a command runs, so
+    that its clean-up runs as for Ctrl-C: staged run folders and temporary files go, and
+    what was there before stays. Only the main thread may set a handler."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    owner = os.getpid()
+
+    def interrupt(signum, frame):
+        if os.getpid() != owner:  # a forked worker inherited it: die as the default would
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGTERM)
+            return
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def dispatch(prog: str, args: argparse.Namespace) -> int:

@@ -9,3 +9,7 @@ class InputError(Exception):
     """Bad input from a user: the message names the file and the field at fault."""
 
     exit_code = 2
+
+
+class PluginError(InputError):
+    """A plug-in failed or broke its contract while running (its name is in the message)."""

@@ -16,8 +16,13 @@ Inside the code boxes are ``x1, y1, x2, y2`` (``xyxy``); :func:`xyxy_to_xywh` an
 1 water_buffalo), in the files from 1.
 
 Readers validate every field: a bad row raises :class:`perception.errors.InputError`
-naming the file, line and field (a non-number, a non-finite value, a frame that is not an
-integer from 1, a negative width or height, frames out of order where order matters).
+naming the file, line and field (a file over :data:`MAX_BYTES` or not UTF-8, a non-number,
+a non-finite value, a frame that is not an integer from 1 to :data:`MAX_FRAME`, an id that
+is not an integer from 0 to 2^63 - 1, a negative width or height, a class outside
+:data:`GT_CLASSES` / :data:`HYP_CLASSES`, a ground-truth ``active`` flag other than 0 or 1
+or a visibility outside 0..1 (-1: not given), frames out of order where order matters).
+Frames and ids are read from their digits as integers, never through a float, so ids
+2^53 and 2^53 + 1 stay two ids.
 :func:`as_recorded` gives detections as a ``det.txt`` row reads back, so that a tracker fed
 live and a tracker fed from the file see the same numbers (which is what makes a replay
 reproduce ``tracks.txt`` byte for byte).
@@ -34,7 +39,9 @@ from typing import Literal
 
 import numpy as np
 
+from perception.columns import Columns
 from perception.errors import InputError
+from perception.yamlio import read_text_checked
 
 Kind = Literal["gt", "tracks", "dets"]
 _FIELDS = ("frame", "id", "x", "y", "w", "h", "conf", "class", "visibility")
@@ -133,6 +140,14 @@ def as_recorded(detections: np.ndarray, features: np.ndarray | None = None
 
 
 # ---------------------------------------------------------------- reading
+MAX_FRAME = 10_000_000  # the largest frame number a file may name
+MAX_ID = 2 ** 63 - 1  # ids are int64
+MAX_BYTES = 1 << 29  # 512 MiB: the largest MOTChallenge text file read
+GT_CLASSES = (-1, 0, *range(1, 13))  # MOTChallenge's classes 1-12; -1 and 0: not given
+HYP_CLASSES = (-1, 0, 1, 2)  # detections and tracks: person, water_buffalo or not given
+_EXACT = 2 ** 53  # floats are exact integers below this
+
+
 def _tokens(text: str) -> list[str]:
     return [t.strip() for t in text.split(",")] if "," in text else text.split()
 
@@ -147,17 +162,34 @@ def _field_name(names: Sequence[str], col: int) -> str:
     return names[col] if col < len(names) else f"feature {col - len(names) + 1}"
 
 
-def _parse_text(path: Path, what: str, names: Sequence[str], width: int | None
-                ) -> tuple[np.ndarray, np.ndarray]:
-    """``(N, W)`` float matrix (NaN where a short row lacks a column) and ``(N,)`` line
-    numbers. ``width`` None: every column, all rows as wide as the first."""
+def _integer(token: str) -> int | None:
+    """The integer a token writes (``7``, ``7.0``, ``7e0``), or None. Digits read as a Python
+    int, so ids past 2^53 stay exact; a float spelling counts only below 2^53."""
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such {what} file.") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"{path}: cannot read this {what} file ({err}).") from None
-    rows, lines, need = [], [], 10 if width is None else 6
+        return int(token)
+    except ValueError:
+        pass
+    try:
+        value = float(token)
+    except ValueError:
+        return None
+    if math.isfinite(value) and value == int(value) and abs(value) < _EXACT:
+        return int(value)
+    return None
+
+
+_FRAME_WANT = f"an integer frame number from 1 to {MAX_FRAME}"
+_ID_WANT = "an integer id from 0 to 2^63 - 1"
+
+
+def _parse_text(path: Path, what: str, names: Sequence[str], width: int | None,
+                exact_ids: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(N, W)`` float matrix (NaN where a short row lacks a column), ``(N,)`` line numbers
+    and ``(N, 2)`` int64 frame and id, read from their digits (the id only when
+    ``exact_ids``; else a copy of the float column). ``width`` None: every column, all rows
+    as wide as the first."""
+    text = read_text_checked(path, what, MAX_BYTES)
+    rows, lines, ints, need = [], [], [], 10 if width is None else 6
     for number, raw in enumerate(text.splitlines(), start=1):
         stripped = raw.strip()
         if not stripped or stripped.startswith("#"):
@@ -180,15 +212,28 @@ def _parse_text(path: Path, what: str, names: Sequence[str], width: int | None
             if not math.isfinite(values[col]):
                 _fail(str(path), number, _field_name(names, col), col + 1, tok,
                       "a finite number")
+        frame = _integer(toks[0])
+        if frame is None or not 1 <= frame <= MAX_FRAME:
+            _fail(str(path), number, names[0], 1, frame if frame is not None else toks[0],
+                  _FRAME_WANT)
+        ident = 0
+        if exact_ids:
+            ident = _integer(toks[1])
+            if ident is None or not 0 <= ident <= MAX_ID:
+                _fail(str(path), number, names[1], 2, ident if ident is not None else toks[1],
+                      _ID_WANT)
         rows.append(values)
         lines.append(number)
+        ints.append((frame, ident))
     matrix = np.array(rows, dtype=float).reshape(len(rows), -1 if rows else (width or 10))
-    return matrix, np.array(lines, dtype=np.int64)
+    return (matrix, np.array(lines, dtype=np.int64),
+            np.array(ints, dtype=np.int64).reshape(-1, 2))
 
 
 def _check_boxes(m: np.ndarray, lines: np.ndarray, names: Sequence[str], source: str,
                  kind: Kind) -> None:
-    """The rules every kind shares: frame, id, box (and, for ``dets``, the features)."""
+    """The rules every kind shares: frame, id, box, class (and, for ``dets``, the
+    features); ``gt`` also its active flag and visibility."""
 
     def check(col: int, bad: np.ndarray, want: str) -> None:
         if bad.any():
@@ -201,24 +246,33 @@ def _check_boxes(m: np.ndarray, lines: np.ndarray, names: Sequence[str], source:
         return ~np.isfinite(m[:, col]) | (m[:, col] != np.round(m[:, col]))
 
     given = ~np.isnan(m)
-    check(0, integral(0) | (m[:, 0] < 1), "an integer frame number >= 1")
+    check(0, integral(0) | (m[:, 0] < 1) | (m[:, 0] > MAX_FRAME), _FRAME_WANT)
     if kind != "dets":
-        check(1, integral(1) | (m[:, 1] < 0), "an integer id >= 0")
+        check(1, integral(1) | (m[:, 1] < 0) | (m[:, 1] > MAX_ID), _ID_WANT)
     for col in (2, 3):
         check(col, ~np.isfinite(m[:, col]), "a finite number of pixels")
     for col in (4, 5):
         check(col, ~np.isfinite(m[:, col]) | (m[:, col] < 0), "a finite size >= 0 in pixels")
     if kind == "gt":
-        check(6, given[:, 6] & integral(6), "an integer active flag (0 or 1)")
+        check(6, given[:, 6] & ~np.isin(m[:, 6], (0, 1)), "an active flag 0 or 1")
+        classes, named = GT_CLASSES, "1 person, 2 water_buffalo, 3-12 MOTChallenge's others"
     else:
         check(6, given[:, 6] & ~np.isfinite(m[:, 6]), "a finite confidence")
-    check(7, given[:, 7] & integral(7), "an integer class (1 person, 2 water_buffalo, -1 none)")
-    for col in range(8, m.shape[1]):
+        classes, named = HYP_CLASSES, "1 person, 2 water_buffalo"
+    check(7, given[:, 7] & ~np.isin(m[:, 7], classes),
+          f"an integer class ({named}; -1 or 0 when not given)")
+    if kind == "gt" and m.shape[1] > 8:
+        check(8, given[:, 8] & ~((m[:, 8] == -1) | ((m[:, 8] >= 0) & (m[:, 8] <= 1))),
+              "a visible fraction from 0 to 1 (-1 when not given)")
+        first = 9
+    else:
+        first = 8
+    for col in range(first, m.shape[1]):
         check(col, given[:, col] & ~np.isfinite(m[:, col]), "a finite number")
 
 
 @dataclass(frozen=True)
-class MotRows:
+class MotRows(Columns):
     """The rows of one MOTChallenge file as arrays (``N`` rows, file order).
 
     Attributes:
@@ -243,26 +297,24 @@ class MotRows:
     visibility: np.ndarray
     line: np.ndarray
 
-    def __len__(self) -> int:
-        return len(self.frame)
 
-    def select(self, mask: np.ndarray) -> MotRows:
-        """The rows where the ``(N,)`` bool (or index) ``mask`` selects."""
-        return MotRows(self.source, *(getattr(self, f)[mask] for f in
-                                      ("frame", "id", "box", "conf", "cls", "active",
-                                       "visibility", "line")))
-
-
-def _validate(matrix: np.ndarray, lines: np.ndarray, kind: Kind, source: str) -> MotRows:
+def _validate(matrix: np.ndarray, lines: np.ndarray, kind: Kind, source: str,
+              ids: np.ndarray | None = None) -> MotRows:
+    """Check ``matrix`` and pack it; ``ids`` (``(N,)`` int64, read from the digits) wins
+    over the float id column, which cannot tell ids past 2^53 apart."""
     m = matrix
     _check_boxes(m, lines, _GT_FIELDS if kind == "gt" else _FIELDS, source, kind)
     given = ~np.isnan(m)
     n = len(m)
     col6 = np.where(given[:, 6], m[:, 6], 1.0)
+    if kind == "dets":
+        ids = np.full(n, -1, dtype=np.int64)
+    elif ids is None:
+        ids = m[:, 1].astype(np.int64)
     rows = MotRows(
         source=source,
         frame=m[:, 0].astype(np.int64),
-        id=m[:, 1].astype(np.int64) if kind != "dets" else np.full(n, -1, dtype=np.int64),
+        id=ids,
         box=m[:, 2:6].copy(),
         conf=np.ones(n) if kind == "gt" else col6,
         cls=np.where(given[:, 7], m[:, 7], -1).astype(np.int64),
@@ -290,8 +342,8 @@ def _check_unique_ids(rows: MotRows) -> None:
 def read_mot(path: str | os.PathLike, kind: Kind) -> MotRows:
     """Read a MOTChallenge ``gt``, ``tracks`` or ``dets`` text file (see the module doc)."""
     names = _GT_FIELDS if kind == "gt" else _FIELDS
-    matrix, lines = _parse_text(Path(path), kind, names, 9)
-    return _validate(matrix, lines, kind, str(path))
+    matrix, lines, ints = _parse_text(Path(path), kind, names, 9, exact_ids=kind != "dets")
+    return _validate(matrix, lines, kind, str(path), ints[:, 1])
 
 
 def rows_from_array(array: np.ndarray, kind: Kind, source: str = "<array>") -> MotRows:
@@ -350,7 +402,7 @@ def read_detections(path: str | os.PathLike) -> np.ndarray:
             _fail(str(path), int(r + 1), _field_name(DET_FIELDS, int(c)), int(c + 1),
                   float(data[r, c]), "a finite number")
     else:
-        data, lines = _parse_text(path, "detection", DET_FIELDS, None)
+        data, lines, _ = _parse_text(path, "detection", DET_FIELDS, None)
     _check_boxes(data, lines, DET_FIELDS, str(path), "dets")
     back = np.flatnonzero(np.diff(data[:, 0]) < 0)
     if len(back):
@@ -362,8 +414,9 @@ def read_detections(path: str | os.PathLike) -> np.ndarray:
 
 
 def read_hypotheses(path: str | os.PathLike) -> np.ndarray:
-    """``(rows, 10)`` float64 of a hypothesis file (no checks: for files this code wrote)."""
-    text = Path(path).read_text()
-    if not text.strip():
-        return np.zeros((0, 10))
-    return np.loadtxt(path, delimiter=",", ndmin=2)
+    """``(rows, 10)`` float64 of a hypothesis file, checked as :func:`read_tracks` checks it
+    (columns a short row lacks read as -1)."""
+    names = (*_FIELDS, "z")
+    matrix, lines, ints = _parse_text(Path(path), "tracks", names, 10, exact_ids=True)
+    _validate(matrix[:, :9], lines, "tracks", str(path), ints[:, 1])
+    return np.where(np.isnan(matrix), -1.0, matrix)

@@ -4,7 +4,10 @@
 file (loaded under a private module name, so two files of the same name do not clash).
 ``FACTORY(config: dict)`` is called with the settings of its group (``detector.*``,
 ``tracker.*`` or ``encoder.*``) and must return an object with the group's method
-(``detect``, ``update`` or ``encode``). Every failure (no such module or file, an import
+(``detect``, ``update`` or ``encode``). A plug-in may declare the schema of its
+``options`` (``OPTIONS``, beside the factory: a mapping ``name -> Setting`` or a
+:class:`~perception.settings.Group`); they are checked right after the import, with its
+defaults filled in. Every failure (no such module or file, an import
 that raises, no such factory, a factory that raises or returns the wrong thing) is an
 :class:`~perception.errors.InputError` that names the spec and the setting it came from.
 See ``docs/plugins.md``.
@@ -16,10 +19,11 @@ import hashlib
 import importlib
 import importlib.util
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 from perception.errors import InputError
+from perception.settings.core import Group, Setting, validate
 
 PREFIX = "python:"
 
@@ -79,9 +83,40 @@ def load_factory(spec: str, where: str) -> Callable[[dict], object]:
     return fn
 
 
+def options_schema(factory: Callable) -> Group | None:
+    """The schema a plug-in declares for its ``options``: an ``OPTIONS`` attribute of the
+    factory, else of its module — a :class:`~perception.settings.Group` or a mapping
+    ``name -> Setting``; None when it declares none (any key is passed on)."""
+    declared = getattr(factory, "OPTIONS", None)
+    if declared is None:
+        declared = getattr(sys.modules.get(getattr(factory, "__module__", ""), None),
+                           "OPTIONS", None)
+    if declared is None or isinstance(declared, Group):
+        return declared
+    if isinstance(declared, Mapping) and all(isinstance(v, Setting) for v in declared.values()):
+        return Group("options", "a plug-in's own settings", dict(declared))
+    raise InputError(f"OPTIONS of {getattr(factory, '__qualname__', factory)!r}: must be a "
+                     "perception.settings.Group or a mapping of name -> "
+                     f"perception.settings.Setting, got {type(declared).__name__}")
+
+
+def check_options(spec: str, factory: Callable, config: dict, where: str) -> dict:
+    """``config`` with its ``options`` checked against the plug-in's declared schema (and
+    its defaults filled in); unchanged when the plug-in declares none."""
+    schema = options_schema(factory)
+    if schema is None:
+        return config
+    group = where.split(".")[0]
+    options = validate(schema, config.get("options") or {}, f"{where} {spec!r}",
+                       prefix=f"{group}.options")
+    return {**config, "options": options}
+
+
 def build_plugin(spec: str, config: dict, where: str, method: str) -> object:
-    """``FACTORY(config)`` for ``spec``, checked to have a callable ``method``."""
+    """``FACTORY(config)`` for ``spec``, checked to have a callable ``method``; the
+    ``options`` are checked against the plug-in's ``OPTIONS`` right after the import."""
     factory = load_factory(spec, where)
+    config = check_options(spec, factory, config, where)
     try:
         obj = factory(dict(config))
     except InputError:

@@ -15,8 +15,9 @@ from pathlib import Path
 import cv2
 
 from perception import annotate
+from perception.clitools import positive
 from perception.errors import InputError
-from perception.fileio import write_text_atomic
+from perception.fileio import check_out_dir, staged_dir, write_text_atomic
 from perception.mot_io import detection_lines
 from perception.mot_io import track_lines as track_lines_of
 
@@ -33,12 +34,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="auto, cnn, histogram, constant or python:MODULE_OR_FILE.py:FACTORY")
     p.add_argument("--encoder-weights", default=None,
                    help="appearance encoder (default: shipped; colour histogram if absent)")
-    p.add_argument("--out", default="track-video-out", help="output folder")
+    p.add_argument("--out", default="track-video-out",
+                   help="output folder (refused when it exists and is not empty)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a non-empty --out whole, once the run is complete")
     p.add_argument("--gt", default=None, help="MOTChallenge gt.txt to score against")
     p.add_argument("--conf-threshold", type=float, default=0.3)
     p.add_argument("--min-confidence", type=float, default=0.3,
                    help="deep SORT's detection confidence filter")
-    p.add_argument("--max-frames", type=int, default=None)
+    p.add_argument("--max-frames", type=positive(int), default=None)
     p.add_argument("--threads", type=int, default=2, help="torch threads for the detector")
     p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                    help="the detector's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
@@ -64,8 +68,10 @@ def open_source(source: str) -> cv2.VideoCapture:
 
 
 def stack_config(args: argparse.Namespace) -> dict:
-    """The perception settings (:func:`perception.build.default_config`) from the flags."""
-    from perception.build import default_config
+    """The perception settings (:func:`perception.build.default_config`) from the flags,
+    checked against the settings schema (a flag's value out of range is an InputError
+    naming the flag's setting)."""
+    from perception.build import default_config, merge_config
 
     config = default_config()
     config["detector"].update(kind=args.detector, weights=args.weights,
@@ -76,7 +82,7 @@ def stack_config(args: argparse.Namespace) -> dict:
         encoder = "cnn"  # named weights must exist: no silent fallback to the histogram
     config["encoder"].update(kind=encoder, weights=args.encoder_weights)
     config["tracker"].update(kind=args.tracker, min_confidence=args.min_confidence)
-    return config
+    return merge_config(config, where="perception track-video")
 
 
 def build_stack(args: argparse.Namespace):
@@ -87,13 +93,26 @@ def build_stack(args: argparse.Namespace):
 
 
 def main(args: argparse.Namespace) -> int:
+    out = check_out_dir(args.out, args.overwrite)  # refused before any work starts
     cap = open_source(args.source)
     stack = build_stack(args)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    with staged_dir(out, args.overwrite) as stage:
+        n = _track(args, cap, stack, stage)
+    print(f"{n} frames → {out}: video.mp4, tracks.txt, det.txt, report.json")
+    report = json.loads((out / "report.json").read_text())
+    if "tracking" in report:
+        t = report["tracking"]
+        print(f"  MOTA {t['MOTA']:.3f}  IDF1 {t['IDF1']:.3f}  HOTA {t['HOTA']:.3f}  "
+              f"IDSW {t['IDSW']}")
+    return 0
+
+
+def _track(args: argparse.Namespace, cap: cv2.VideoCapture, stack, stage: Path) -> int:
+    """Every frame of ``cap`` through ``stack``; the folder's files written into ``stage``
+    (moved into place by the caller only when this returns). Returns the frame count."""
     fps = cap.get(cv2.CAP_PROP_FPS) or 10.0
-    writer = annotate.VideoWriter(out / ".video.partial.mp4", fps)
     det_lines, track_lines, n = [], [], 0
+    writer = annotate.VideoWriter(stage / "video.mp4", fps)
     try:
         while args.max_frames is None or n < args.max_frames:
             ok, bgr = cap.read()
@@ -115,21 +134,15 @@ def main(args: argparse.Namespace) -> int:
         writer.close()
     if n == 0:
         raise InputError(f"{args.source}: no frames could be read")
-    (out / ".video.partial.mp4").replace(out / "video.mp4")
-    _write(out / "tracks.txt", track_lines)
-    _write(out / "det.txt", det_lines)
+    _write(stage / "tracks.txt", track_lines)
+    _write(stage / "det.txt", det_lines)
     report = {"source": args.source, "frames": n, "timing": stack.timing_ms()}
     if args.gt:
         from perception.metrics import score_files
 
-        report.update(score_files(args.gt, out / "tracks.txt", out / "det.txt"))
-    _write(out / "report.json", [json.dumps(report, indent=2)])
-    print(f"{n} frames → {out}: video.mp4, tracks.txt, det.txt, report.json")
-    if "tracking" in report:
-        t = report["tracking"]
-        print(f"  MOTA {t['MOTA']:.3f}  IDF1 {t['IDF1']:.3f}  HOTA {t['HOTA']:.3f}  "
-              f"IDSW {t['IDSW']}")
-    return 0
+        report.update(score_files(args.gt, stage / "tracks.txt", stage / "det.txt"))
+    _write(stage / "report.json", [json.dumps(report, indent=2)])
+    return n
 
 
 def _write(path: Path, lines: list[str]) -> None:

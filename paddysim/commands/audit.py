@@ -2,7 +2,7 @@
 whether a detector fits the labels or the bodies (see :mod:`paddysim.dataset.audit`).
 
 ``paddysim label-audit --images 300 --seed 5001 [--frames-per-episode 5] [--weights W.pt]
-[--conf 0.3] [--json OUT]``
+[--conf 0.3] [--set detector.KEY=VALUE] [--json OUT]``
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from paddysim.commands.detector_options import add_detector_arguments, build_detect, detector_config
 from paddysim.dataset.audit import summarise
 from perception import CLASS_NAMES
 from perception.errors import InputError
@@ -27,9 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="dataset seed: the images are `paddysim dataset --seed`'s (default "
                         "5001, held-out-3's)")
     p.add_argument("--frames-per-episode", type=int, default=5)
-    p.add_argument("--weights", default=None, help="also score this detector (.pt)")
-    p.add_argument("--conf", type=float, default=0.3,
-                   help="the detector's confidence threshold (default 0.3, the closed loop's)")
+    add_detector_arguments(p, weights_required=False)
     p.add_argument("--json", dest="json_out", metavar="OUT", help="also write the JSON here")
     p.set_defaults(func=run)
 
@@ -43,15 +42,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--images {args.images}: expected 1 to 100000")
     if not 1 <= args.frames_per_episode <= 1000:
         raise InputError(f"--frames-per-episode {args.frames_per_episode}: expected 1 to 1000")
-    if not 0.0 < args.conf < 1.0:
-        raise InputError(f"--conf {args.conf}: expected a confidence between 0 and 1")
-    detect = None
-    if args.weights:
-        from perception.detector import Detector
-
-        if not Path(args.weights).is_file():
-            raise InputError(f"--weights {args.weights}: no such file")
-        detect = Detector.from_weights(args.weights, threads=2, conf_threshold=args.conf).detect
+    detector_config(args)  # bad flags before any rendering
+    detect = build_detect(args) if args.weights else None
     settings = Settings(images=args.images, seed=args.seed,
                         frames_per_episode=args.frames_per_episode)
     summary = summarise(audit_rows(settings.jobs(), detect), CLASS_NAMES)
@@ -70,5 +62,5 @@ def run(args: argparse.Namespace) -> int:
         write_json_atomic(Path(args.json_out), {
             "images": args.images, "seed": args.seed,
             "frames_per_episode": args.frames_per_episode, "weights": args.weights,
-            "conf": args.conf, "summary": summary})
+            "conf": args.conf, "settings": args.settings, "summary": summary})
     return 0

@@ -69,9 +69,10 @@ def main(args: argparse.Namespace) -> int:
     from paddysim.util.fileio import write_json_atomic
 
     if args.name.endswith(".zip"):
-        from paddysim.rl.saved import env_overrides, read_meta
+        from paddysim.rl.saved import env_overrides, read_meta, read_state
 
         read_meta(args.name)  # not a policy zip: a clear error before any episode
+        read_state(args.name)  # tensors that do not load safely: refused here too
         trained = env_overrides(args.name)  # the spaces it was trained with
         args.settings = [f"{k}={str(v).lower() if isinstance(v, bool) else v}"
                          for k, v in trained.items()] + args.settings

@@ -2,7 +2,8 @@
 folder, per class and split by height, visibility, posture and truncation (see
 :mod:`paddysim.dataset.misses`).
 
-``paddysim detector-misses --weights W.pt --data DIR [--data DIR2] [--conf 0.3] [--json OUT]``
+``paddysim detector-misses --weights W.pt --data DIR [--data DIR2] [--conf 0.3]
+[--set detector.KEY=VALUE] [--json OUT]``
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from pathlib import Path
 
 import cv2
 
+from paddysim.commands.detector_options import add_detector_arguments, build_detect, detector_config
 from paddysim.dataset.misses import object_rows, read_records, summarise
 from perception import CLASS_NAMES
 from perception.errors import InputError
@@ -23,11 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "detector-misses",
         help="where a detector misses on a paddysim dataset (by height, visibility, posture)")
-    p.add_argument("--weights", required=True, help="detector weights (.pt)")
     p.add_argument("--data", required=True, action="append",
                    help="a `paddysim dataset` folder; repeat to pool several")
-    p.add_argument("--conf", type=float, default=0.3,
-                   help="confidence threshold, the closed loop's operating point (default 0.3)")
+    add_detector_arguments(p, weights_required=True)
     p.add_argument("--json", dest="json_out", metavar="OUT", help="also write the JSON here")
     p.set_defaults(func=run)
 
@@ -41,13 +41,10 @@ def _image(path: Path):
 
 def run(args: argparse.Namespace) -> int:
     """Detect over every image, print a per-class table, write JSON if asked; 0 on success."""
-    from perception.detector import Detector
-
-    if not 0.0 < args.conf < 1.0:
-        raise InputError(f"--conf {args.conf}: expected a confidence between 0 and 1.")
+    detector_config(args)  # bad flags before any reading
     records = [r for d in args.data for r in read_records(d)]
-    det = Detector.from_weights(args.weights, threads=2, conf_threshold=args.conf)
-    summary = summarise(object_rows(records, lambda p: det.detect(_image(p))), CLASS_NAMES)
+    detect = build_detect(args)
+    summary = summarise(object_rows(records, lambda p: detect(_image(p))), CLASS_NAMES)
     for name, s in summary.items():
         print(f"{name}: n {s['n']} recall {s['recall']} matched {s['mIoU_matched']}")
         for group in ("by_height", "by_visibility", "by_posture"):
@@ -57,5 +54,6 @@ def run(args: argparse.Namespace) -> int:
     if args.json_out:
         write_json_atomic(Path(args.json_out), {
             "weights": args.weights, "data": args.data, "conf": args.conf,
+            "settings": args.settings,
             "images": len(records), "classes": summary})
     return 0

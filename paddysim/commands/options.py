@@ -9,6 +9,7 @@ import argparse
 from paddysim.loop import pipeline
 from paddysim.util.settings import apply_settings
 from perception.clitools import add_scoring_arguments, positive
+from perception.settings import check_dotted
 
 __all__ = ["add_perception_arguments", "add_scoring_arguments", "config_from_flags",
            "positive"]
@@ -32,10 +33,15 @@ def add_perception_arguments(p: argparse.ArgumentParser) -> None:
 
 def config_from_flags(args: argparse.Namespace) -> dict:
     """The perception settings from the flags (see :func:`paddysim.loop.pipeline.default_config`);
-    ``--set`` is applied last."""
+    ``--set`` is applied last. Every value is checked against the settings schema here,
+    before any work starts (InputError naming the flag or key)."""
     config = pipeline.default_config()
-    config["detector"]["kind"] = args.detector
-    config["detector"]["weights"] = args.weights
-    config["tracker"]["kind"] = args.tracker
-    config["encoder"]["kind"] = args.encoder
-    return apply_settings(config, args.settings)
+    for flag, group, key in (("--detector", "detector", "kind"), ("--weights", "detector",
+                             "weights"), ("--tracker", "tracker", "kind"),
+                             ("--encoder", "encoder", "kind")):
+        config[group][key] = getattr(args, flag[2:])
+        if key != "kind" or not any(s.startswith(f"{group}.kind=") for s in args.settings):
+            check_dotted(pipeline.SCHEMA, config, f"{group}.{key}", flag)
+    config = apply_settings(config, args.settings, schema=pipeline.SCHEMA)
+    pipeline.merge_config(config, where="the perception settings")
+    return config

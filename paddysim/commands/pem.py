@@ -89,7 +89,7 @@ def validate_main(args: argparse.Namespace) -> int:
     from paddysim.envs import family, policies
     from paddysim.pem import validate
     from paddysim.pem.model import DEFAULT_FILE, PerceptionErrorModel
-    from paddysim.rl.saved import read_meta
+    from paddysim.rl.saved import read_meta, read_state
     from paddysim.scenario import load_scenario
     from paddysim.util.fileio import write_json_atomic
     from perception.errors import InputError
@@ -98,6 +98,7 @@ def validate_main(args: argparse.Namespace) -> int:
     for name in names:
         if name.endswith(".zip"):
             read_meta(name)
+            read_state(name)
         elif name not in policies.POLICIES:
             raise InputError(f"--policies: unknown policy {name!r}; the baselines are: "
                              f"{', '.join(policies.POLICIES)}")

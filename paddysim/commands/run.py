@@ -15,6 +15,7 @@ from paddysim.commands.options import (
 from paddysim.loop import pipeline, runner
 from paddysim.scenario import load_scenario
 from perception.errors import InputError
+from perception.fileio import check_out_dir
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -47,7 +48,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("run", help="run one scenario (closed loop) into a run folder")
     p.add_argument("what", choices=["scenario"], help="what to run")
     p.add_argument("name", help="a shipped scenario name or the path of a scenario file")
-    p.add_argument("--out", default=None, help="run folder (default runs/NAME-STAMP)")
+    p.add_argument("--out", default=None,
+                   help="run folder (default runs/NAME-STAMP); must not exist or be empty")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --out folder whole (its old files are removed "
+                        "once the run is complete)")
     add_run_arguments(p)
     p.set_defaults(func=main)
 
@@ -67,17 +72,17 @@ def main(args: argparse.Namespace) -> int:
             reflections=False if args.no_reflection else None)
         out = _out_dir(args, scenario)
         perception = make_perception(config, scenario.seed, args.overlap)
-        report = runner.run(scenario, out, options, perception)
+        report = runner.run(scenario, out, options, perception, overwrite=args.overwrite)
     files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     print_summary(report, out, files)
     return 0
 
 
-def _out_dir(args: argparse.Namespace, scenario) -> Path:
-    out = Path(args.out) if args.out else runner.default_run_dir(scenario)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
-    return out
+def _out_dir(args: argparse.Namespace, scenario, suffix: str = "") -> Path:
+    """The run folder, checked before any work starts (see
+    :func:`perception.fileio.check_out_dir`)."""
+    out = Path(args.out) if args.out else runner.default_run_dir(scenario, suffix=suffix)
+    return check_out_dir(out, args.overwrite)
 
 
 def _replay(args: argparse.Namespace, config: dict, options: runner.RunOptions):
@@ -93,10 +98,12 @@ def _replay(args: argparse.Namespace, config: dict, options: runner.RunOptions):
                              "the tracker (set it with --tracker and --set tracker.…)")
     run = RecordedRun(args.replay)
     check_scenario(run, args.name)
-    out = Path(args.out) if args.out else runner.default_run_dir(run.scenario, suffix="-replay")
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
-    return replay_run(run.dir, out, config, options), out
+    out = _out_dir(args, run.scenario, suffix="-replay")
+    recorded, target = run.dir.resolve(), out.resolve()
+    if target == recorded or target in recorded.parents:
+        raise InputError(f"--out {out}: is or holds the recorded run {run.dir}; a replay "
+                         "writes a run folder of its own, so choose another folder")
+    return replay_run(run.dir, out, config, options, overwrite=args.overwrite), out
 
 
 def make_perception(config: dict, seed: int, overlap: bool):

@@ -3,19 +3,24 @@
 Prints a table (overall and per class) and, with ``--json OUT``, writes the same numbers as
 ``report.json`` does: ``{"tracking": {...}, "detection": {...}}`` (``detection`` only with
 ``--dets``), written to a temporary file first and then renamed, so a failed run never
-leaves half a file. Bad input raises :class:`perception.errors.InputError` (exit 2).
+leaves half a file. Bad input raises :class:`perception.errors.InputError` (exit 2). Files
+that share no frame score (every GT box missed, every track a false positive, as TrackEval
+scores them) with a note on stderr naming both files.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from perception.clitools import add_scoring_arguments
 from perception.errors import InputError
 from perception.fileio import write_text_atomic
-from perception.metrics import score_files
+from perception.metrics import score_arrays
+from perception.metrics.score import frames_apart
+from perception.mot_io import read_dets, read_gt, read_tracks
 
 _TRACK_ROWS = ("MOTA", "MOTP", "IDF1", "HOTA", "DetA", "AssA", "IDSW", "Frag", "FP", "FN",
                "MT", "ML")
@@ -44,7 +49,13 @@ def run(args: argparse.Namespace) -> int:
     """Score, print the table, write JSON if asked; 0 on success."""
     if args.json_out and not Path(args.json_out).resolve().parent.is_dir():
         raise InputError(f"--json {args.json_out}: its folder does not exist.")
-    result = score_files(args.gt, args.tracks, args.dets, args.min_visibility, args.min_height)
+    gt, tracks = read_gt(args.gt), read_tracks(args.tracks)
+    dets = None if args.dets is None else read_dets(args.dets)
+    for hyp in (tracks, dets):
+        note = None if hyp is None else frames_apart(gt, hyp)
+        if note:
+            print(f"paddysim score: note: {note}", file=sys.stderr)
+    result = score_arrays(gt, tracks, dets, args.min_visibility, args.min_height)
     print(format_table(result))
     if args.json_out:
         payload = dict(result)

@@ -15,6 +15,7 @@ from paddysim.evaluation import suite
 from paddysim.loop import runner
 from paddysim.scenario import available, load_scenario
 from perception.errors import InputError
+from perception.fileio import check_out_dir, staged_dir
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -22,7 +23,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--tag", default="ci", help="scenarios carrying this tag (default ci)")
     p.add_argument("--scenarios", default=None,
                    help="comma-separated names or files instead of --tag")
-    p.add_argument("--out", default=None, help="output folder (default runs/suite-STAMP)")
+    p.add_argument("--out", default=None,
+                   help="output folder (default runs/suite-STAMP); must not exist or be empty")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --out folder whole once the suite is complete")
     p.add_argument("--junit", default=None, help="also write JUnit XML here")
     p.add_argument("--video", action="store_true", help="write videos (off by default)")
     add_perception_arguments(p)
@@ -50,21 +54,31 @@ def main(args: argparse.Namespace) -> int:
         from paddysim.evaluation.compare import parse_compare
 
         parse_compare(args.compare, config)
-    out = Path(args.out) if args.out else \
-        Path("runs") / f"suite-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_out_dir(Path(args.out) if args.out else
+                        Path("runs") / f"suite-{datetime.now().strftime('%Y%m%d-%H%M%S')}",
+                        args.overwrite)
     options = runner.RunOptions(video=args.video, draw_gt=False, plots=True,
                                 progress=False if args.quiet else None)
     if args.compare:
         return _compare(args, scenarios, out, config, options)
-    results = suite.run_suite(scenarios, out, config, options)
-    suite.write_outputs(results, out, Path(args.junit) if args.junit else None)
+    with staged_dir(out, args.overwrite) as work:  # in place only when the suite is done
+        results = suite.run_suite(scenarios, work, config, options)
+        suite.write_outputs(results, work, _junit_path(args.junit, out, work))
     print(suite.table(results))
     fails = suite.failures(results)
     for line in fails:
         print(f"FAILED {line}")
     print(f"summary: {out / 'summary.md'}")
     return 1 if fails else 0
+
+
+def _junit_path(junit: str | None, out: Path, work: Path) -> Path | None:
+    """Where to write ``--junit``: inside the staging folder ``work`` when it lies in
+    ``out`` (so it arrives with the rest), else where it was asked."""
+    if junit is None:
+        return None
+    path, root = Path(junit).resolve(), out.resolve()
+    return work / path.relative_to(root) if root in path.parents else Path(junit)
 
 
 def _compare(args: argparse.Namespace, scenarios: list, out: Path, config: dict,
@@ -74,7 +88,8 @@ def _compare(args: argparse.Namespace, scenarios: list, out: Path, config: dict,
     from paddysim.evaluation import compare
 
     key, values = compare.parse_compare(args.compare, config)
-    data = compare.run_compare(scenarios, out, config, options, key, values)
+    with staged_dir(out, args.overwrite) as work:
+        data = compare.run_compare(scenarios, work, config, options, key, values)
     print(compare.markdown(data))
     print(f"comparison: {out / 'compare.md'}")
     return 1 if any(t["errors"] for t in data["totals"]) else 0

@@ -24,7 +24,7 @@ import numpy as np
 from paddysim.dataset import imaging, labels
 from paddysim.dataset.episode import Job, episode_frames
 from paddysim.dataset.misses import HEIGHT_BANDS, MATCH_IOU, match_image
-from perception.detector.nms import box_iou
+from perception.boxes import iou_xyxy
 
 FRAGMENT_SHARE = 0.1  # a detached part with fewer pixels than this share of the largest is dropped
 OPEN_PX = 3  # the opening's square side: parts thinner than this are dropped
@@ -90,9 +90,9 @@ def audit_rows(jobs: Iterable[Job], detect: Callable[[np.ndarray], np.ndarray] |
                        "visibility": lb.visibility, "blur_px": int(shot.look.blur_px),
                        "noise_sigma": float(shot.look.noise_sigma),
                        **{f"{k}_box": list(boxes[k][j]) for k in BOXES},
-                       "iou_label_core": float(box_iou(arrays["label"][j:j + 1],
+                       "iou_label_core": float(iou_xyxy(arrays["label"][j:j + 1],
                                                        arrays["core"][j:j + 1])[0, 0]),
-                       "iou_label_opened": float(box_iou(arrays["label"][j:j + 1],
+                       "iou_label_opened": float(iou_xyxy(arrays["label"][j:j + 1],
                                                          arrays["opened"][j:j + 1])[0, 0])}
                 for name, ious in matched.items():
                     row[f"det_iou_{name}"] = float(ious[j])

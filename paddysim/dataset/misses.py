@@ -20,8 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.detector.nms import box_iou
+from perception.boxes import iou_xyxy
 from perception.errors import InputError
+from perception.metrics.matching import match_boxes
 
 HEIGHT_BANDS = {"<24": (0.0, 24.0), "24-64": (24.0, 64.0), ">=64": (64.0, float("inf"))}
 VISIBILITY_BANDS = {"0.25-0.5": (0.0, 0.5), "0.5-0.75": (0.5, 0.75), ">=0.75": (0.75, 1.01)}
@@ -56,14 +57,9 @@ def match_image(gt: np.ndarray, dets: np.ndarray) -> np.ndarray:
         di = np.flatnonzero(dets[:, 5] == cls) if len(dets) else np.zeros(0, int)
         if not len(di):
             continue
-        iou = box_iou(gt[gi, 1:5], dets[di, :4])
-        free_g, free_d = np.ones(len(gi), bool), np.ones(len(di), bool)
-        for flat in np.argsort(-iou, axis=None, kind="stable"):
-            g, d = divmod(int(flat), len(di))
-            if iou[g, d] < MATCH_IOU:
-                break
-            if free_g[g] and free_d[d]:
-                out[gi[g]], free_g[g], free_d[d] = iou[g, d], False, False
+        iou = iou_xyxy(gt[gi, 1:5], dets[di, :4])
+        rows, cols = match_boxes(iou, MATCH_IOU, method="greedy")
+        out[gi[rows]] = iou[rows, cols]
     return out
 
 

@@ -33,3 +33,17 @@ def to_field(ahead_left, machine_xy: np.ndarray, yaw: float) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     a, b = float(ahead_left[0]), float(ahead_left[1])
     return np.asarray(machine_xy, float) + np.array([c * a - s * b, s * a + c * b])
+
+
+def camera_pose(cam_cfg, machine_xy: np.ndarray, yaw: float,
+                mount: np.ndarray | None = None) -> np.ndarray:
+    """world_from_camera (4, 4) for a :class:`paddysim.sensors.camera.CameraConfig` on the machine
+    (the same geometry as ``Camera.pose``, without a renderer); ``mount`` caches
+    ``cam_cfg.mount_rotation()``."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    pose = np.eye(4)
+    pose[:3, :3] = rz @ (cam_cfg.mount_rotation() if mount is None else mount)
+    f = cam_cfg.mount_forward
+    pose[:3, 3] = [machine_xy[0] + c * f, machine_xy[1] + s * f, cam_cfg.mount_height]
+    return pose

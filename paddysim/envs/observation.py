@@ -1,6 +1,22 @@
-"""Observations: the K nearest obstacles as features, from the simulator or from deep SORT.
+"""Observation modes of PaddyAvoid (env setting ``obs``), one class each, built by type.
 
-Both feature modes fill the same layout, so a policy trained on one runs on the other:
+As in highway-env, the env holds one :class:`ObservationType` made by
+:func:`observation_factory` from its config; the type gives the observation space
+(``space()``) and, per agent step, what the agent sees (``observe(status)``).
+:data:`OBSERVATIONS` is the registry (the settings schema takes its choices from it):
+
+- ``ground_truth`` (:class:`GroundTruthObservation`): every actor the simulator has (also
+  those the camera cannot see), with a box projected from its bounding cylinder, in numpy
+  (no rendering).
+- ``tracks`` (:class:`TracksObservation`): deep SORT's confirmed tracks that have a ground
+  position (the box's bottom centre on the water, from the camera geometry), on the
+  rendered camera frame; velocities are smoothed differences of those positions.
+- ``pem`` (:class:`PemObservation`): tracks drawn from a perception error model
+  (:mod:`paddysim.pem`) instead of rendering and detecting, read like ``tracks``.
+- ``image`` (:class:`ImageObservation`): the camera frame, ``Box(0, 255, (H, W, 3),
+  uint8)`` with ``image_size = [W, H]``.
+
+The three feature modes fill the same layout, so a policy trained on one runs on another:
 
 ``obstacles`` (K, 11) float32, nearest first, rows of absent obstacles all zero:
   0 present (1/0) · 1 person · 2 water_buffalo (one-hot) ·
@@ -10,19 +26,20 @@ Both feature modes fill the same layout, so a policy trained on one runs on the 
   zeros when it is not in view)
 ``machine`` (3,) float32: speed (m/s), cross-track error (m, + = left), path progress
   (share of ``goal_distance`` done, 0..1).
-
-Ground truth takes every actor the simulator has (also those the camera cannot see) and a
-box projected from its bounding cylinder, in numpy (no rendering). Tracks take deep SORT's
-confirmed tracks that have a ground position (the box's bottom centre on the water, from
-the camera geometry); velocities are smoothed differences of those positions.
+``memory`` (5,) float32, with ``memory: true`` only: the blind-zone memory
+  (:mod:`paddysim.envs.memory`).
 """
 
 from __future__ import annotations
 
+from typing import Any, ClassVar
+
 import numpy as np
 from gymnasium import spaces
 
-from paddysim.envs.geometry import rotate_to_machine, to_machine
+from paddysim.envs import memory as blind_memory
+from paddysim.envs.geometry import camera_pose, rotate_to_machine, to_machine
+from perception.errors import InputError
 
 FEATURES = 11
 POS_LIMIT, VEL_LIMIT = 100.0, 20.0
@@ -42,20 +59,6 @@ def feature_space(k: int) -> spaces.Dict:
 
 def image_space(width: int, height: int) -> spaces.Box:
     return spaces.Box(0, 255, (height, width, 3), dtype=np.uint8)
-
-
-def camera_pose(cam_cfg, machine_xy: np.ndarray, yaw: float,
-                mount: np.ndarray | None = None) -> np.ndarray:
-    """world_from_camera (4, 4) for a :class:`paddysim.sensors.camera.CameraConfig` on the machine
-    (the same geometry as ``Camera.pose``, without a renderer); ``mount`` caches
-    ``cam_cfg.mount_rotation()``."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    pose = np.eye(4)
-    pose[:3, :3] = rz @ (cam_cfg.mount_rotation() if mount is None else mount)
-    f = cam_cfg.mount_forward
-    pose[:3, 3] = [machine_xy[0] + c * f, machine_xy[1] + s * f, cam_cfg.mount_height]
-    return pose
 
 
 def projected_box(K: np.ndarray, world_from_camera: np.ndarray, width: int, height: int,
@@ -154,3 +157,204 @@ class TrackFeatures:
             rows.append([1.0, person, 1.0 - person, rel[0], rel[1], rv[0], rv[1], *box])
         self._last = seen
         return _fill(np.array(rows, float).reshape(-1, FEATURES), self.k)
+
+
+class ObservationType:
+    """One observation mode of the env: its space and, per step, what the agent sees.
+
+    After each ``observe`` the type also holds what the step's ``info`` reports of it:
+    ``tracks`` (the tracks perception output, empty without perception), ``frame_truth``
+    (the ground truth of the rendered frame, or None) and ``frame`` (the camera frame it
+    rendered, or None; the env's ``render()`` reuses it).
+    """
+
+    name: ClassVar[str]
+    renders: ClassVar[bool] = False  # whether the world must render camera frames
+
+    def __init__(self, env, config: dict) -> None:
+        """``env``: the PaddyAvoid env (its scenario, ``dt`` in s and ``cruise_speed`` in
+        m/s are set); ``config``: the env's checked config."""
+        self.env, self.config = env, config
+        self.tracks: list = []
+        self.frame_truth: list | None = None
+        self.frame = None
+
+    @staticmethod
+    def camera_size(config: dict) -> tuple[int, int] | None:
+        """Camera (W, H) px the scenario is rendered at; None keeps the scenario's."""
+        return None
+
+    def space(self) -> spaces.Space:
+        """The gymnasium observation space."""
+        raise NotImplementedError
+
+    def reset(self, seed: int) -> None:
+        """Start an episode; ``env.world`` is built, ``seed`` is the episode's world seed."""
+
+    def observe(self, status) -> Any:
+        """The observation of the world as it is now (``status``: ``World.status()``)."""
+        raise NotImplementedError
+
+
+class FeatureObservation(ObservationType):
+    """Base of the feature modes: ``obstacles`` (K, 11), ``machine`` (3,) and, with
+    ``memory: true``, ``memory`` (5,); a mode supplies :meth:`obstacles`."""
+
+    def __init__(self, env, config: dict) -> None:
+        super().__init__(env, config)
+        self.k = int(config["max_obstacles"])
+        self.memory = blind_memory.BlindZoneMemory(env) if config["memory"] else None
+
+    def space(self) -> spaces.Dict:
+        space = feature_space(self.k)
+        if self.memory is not None:
+            space = spaces.Dict({**space.spaces, "memory": blind_memory.space()})
+        return space
+
+    def reset(self, seed: int) -> None:
+        if self.memory is not None:
+            self.memory.reset()
+
+    def obstacles(self, state, machine_velocity: np.ndarray) -> np.ndarray:
+        """(K, 11) obstacle rows for the machine's ``state`` (``MachineState``) and its
+        velocity (2,) m/s in the field frame."""
+        raise NotImplementedError
+
+    def observe(self, status) -> dict:
+        self.tracks, self.frame_truth, self.frame = [], None, None
+        env = self.env
+        st = env.world.machine.state
+        obstacles = self.obstacles(st, env.machine_velocity())
+        progress = env.progress_m() / self.config["goal_distance"]
+        obs = {"obstacles": obstacles,
+               "machine": machine_features(st.speed, status.cross_track, progress)}
+        if self.memory is not None:
+            obs["memory"] = self.memory.update(obs)
+        return obs
+
+
+class GroundTruthObservation(FeatureObservation):
+    """Every actor of the simulator, from its state (no rendering)."""
+
+    name = "ground_truth"
+
+    def reset(self, seed: int) -> None:
+        super().reset(seed)
+        world = self.env.world
+        self._features = GroundTruthFeatures(self.k, world.camera_cfg, world.actors)
+
+    def obstacles(self, state, machine_velocity: np.ndarray) -> np.ndarray:
+        return self._features(self.env.world, machine_velocity)
+
+
+class TracksObservation(FeatureObservation):
+    """Deep SORT's confirmed tracks on the rendered frame (``env.perception_settings``:
+    the checked pipeline settings); ``pipeline`` is the episode's perception pipeline."""
+
+    name = "tracks"
+    renders = True
+
+    def __init__(self, env, config: dict) -> None:
+        super().__init__(env, config)
+        self.settings = env.perception_settings
+        self.pipeline = None
+        self._features = TrackFeatures(self.k, env.dt)
+
+    def reset(self, seed: int) -> None:
+        from paddysim.loop.pipeline import PerceptionPipeline
+
+        super().reset(seed)
+        self.pipeline = PerceptionPipeline(self.settings, seed)
+        self._features.reset()
+
+    def obstacles(self, state, machine_velocity: np.ndarray) -> np.ndarray:
+        from paddysim.sensors import groundtruth
+
+        world = self.env.world
+        frame = self.frame = world.render()
+        gts = groundtruth.compute(frame, world.actors, world.uid_to_actor)
+        result = self.pipeline(frame, gts)
+        self.tracks, self.frame_truth = list(result.tracks), gts
+        h, w = frame.rgb.shape[:2]
+        return self._features(result.tracks, state.xy, state.yaw, machine_velocity, w, h)
+
+
+class PemObservation(FeatureObservation):
+    """Tracks sampled from the perception error model ``env.pem_file`` (None = the
+    shipped one), drawn from the episode seed's ``pem`` stream."""
+
+    name = "pem"
+
+    def __init__(self, env, config: dict) -> None:
+        from paddysim.pem.model import PerceptionErrorModel
+
+        super().__init__(env, config)
+        self.model = PerceptionErrorModel.load(env.pem_file)
+        self._sampler = None
+        self._features = TrackFeatures(self.k, env.dt)
+
+    def reset(self, seed: int) -> None:
+        from paddysim.pem.sampler import PemTracks
+        from paddysim.util.rng import stream
+
+        super().reset(seed)
+        self._sampler = PemTracks(self.model, self.env.world.camera_cfg, self.env.dt,
+                                  stream(seed, "pem"))
+        self._features.reset()
+
+    def obstacles(self, state, machine_velocity: np.ndarray) -> np.ndarray:
+        world = self.env.world
+        tracks = self.tracks = self._sampler(world)
+        cam = world.camera_cfg
+        return self._features(tracks, state.xy, state.yaw, machine_velocity, cam.width,
+                              cam.height)
+
+
+class ImageObservation(ObservationType):
+    """The camera frame (H, W, 3) uint8, rendered at ``image_size = [W, H]``."""
+
+    name = "image"
+    renders = True
+
+    def __init__(self, env, config: dict) -> None:
+        super().__init__(env, config)
+        if config["memory"]:
+            *most, last = [n for n, c in OBSERVATIONS.items()
+                           if issubclass(c, FeatureObservation)]
+            raise InputError(f"PaddyAvoid config: memory needs a feature observation "
+                             f"({', '.join(most)} or {last}), not obs='image'")
+
+    @staticmethod
+    def camera_size(config: dict) -> tuple[int, int] | None:
+        return tuple(config["image_size"])
+
+    def space(self) -> spaces.Box:
+        cam = self.env.scenario.data["camera"]
+        return image_space(cam["width"], cam["height"])
+
+    def observe(self, status) -> np.ndarray:
+        self.frame = self.env.world.render()
+        return self.frame.rgb
+
+
+OBSERVATIONS: dict[str, type[ObservationType]] = {
+    GroundTruthObservation.name: GroundTruthObservation,
+    TracksObservation.name: TracksObservation,
+    ImageObservation.name: ImageObservation,
+    PemObservation.name: PemObservation,
+}
+
+
+def observation_class(mode: str) -> type[ObservationType]:
+    """The registered class of observation mode ``mode``; InputError naming the known
+    ones."""
+    try:
+        return OBSERVATIONS[mode]
+    except (KeyError, TypeError):
+        raise InputError(f"PaddyAvoid config: obs {mode!r} is not one of "
+                         f"{', '.join(OBSERVATIONS)}") from None
+
+
+def observation_factory(env, config: dict) -> ObservationType:
+    """The observation type of ``config["obs"]`` for ``env``."""
+    return observation_class(config["obs"])(env, config)

@@ -1,5 +1,6 @@
 """``paddysim/PaddyAvoid-v0``: drive a rice transplanter along its path past farmers and
-water buffaloes, seeing them through ground truth, deep SORT's tracks or the camera image."""
+water buffaloes, seeing them through ground truth, deep SORT's tracks, a perception error
+model or the camera image."""
 
 from __future__ import annotations
 
@@ -8,26 +9,20 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 
 from paddysim.envs import family
-from paddysim.envs import memory as blind_memory
-from paddysim.envs import observation as ob
-from paddysim.envs.config import merge
+from paddysim.envs.action import ActionType, action_factory
+from paddysim.envs.config import PEM, merge
 from paddysim.envs.geometry import FRONT, REAR
+from paddysim.envs.observation import ObservationType, observation_class, observation_factory
 from paddysim.envs.randomize import jitter
 from paddysim.envs.reward import StepOutcome, is_collision, reward
 from paddysim.envs.step_aside import StepAside
 from paddysim.loop import pipeline as perception_pipeline
-from paddysim.pem.model import PerceptionErrorModel
-from paddysim.pem.sampler import PemTracks
 from paddysim.scenario import Scenario, load_scenario
-from paddysim.sensors import groundtruth
 from paddysim.util.rng import stream
 from paddysim.world.world import World
 from perception.errors import InputError
-
-DISCRETE_ACTIONS = ("go", "slow", "stop")
 
 
 def env_perception_config(user: dict | None) -> dict:
@@ -37,7 +32,7 @@ def env_perception_config(user: dict | None) -> dict:
     if not perception_pipeline.DEFAULT_WEIGHTS.is_file():
         base["detector"]["kind"] = "oracle"
         base["oracle"].update(box_noise=0.05, miss_rate=0.1, false_positives=0.05)
-    return perception_pipeline.merge_config(user, base, "PaddyAvoid config.perception")
+    return perception_pipeline.merge_config(user, base, "PaddyAvoid config", prefix="perception")
 
 
 class PaddyAvoidEnv(gym.Env):
@@ -50,12 +45,14 @@ class PaddyAvoidEnv(gym.Env):
     from the path, at the camera rate (10 Hz by default), and must get ``goal_distance`` m
     along the path without hitting anyone. It may see the obstacles as the simulator knows
     them (``obs="ground_truth"``), as the paper's perception stack reports them (deep SORT's
-    confirmed tracks, ``obs="tracks"``) or as pixels (``obs="image"``), so the same policy
-    can be scored with perfect and with real perception: the difference in collision rate
-    is the *perception gap* (``paddysim eval-policy``).
+    confirmed tracks, ``obs="tracks"``), as a perception error model fitted to that stack
+    samples them (``obs="pem"``, no rendering) or as pixels (``obs="image"``), so the same
+    policy can be scored with perfect and with real perception: the difference in collision
+    rate is the *perception gap* (``paddysim eval-policy``).
 
     ## Action Space
 
+    One class per kind in :mod:`paddysim.envs.action` (registry ``ACTIONS``).
     ``action="continuous"`` (default): ``Box([0, -L], [v_max, L], (2,), float32)`` — target
     speed (m/s) and lateral offset (m, + = left) of the path the controller follows
     (``L = max_lateral_offset``). ``action="discrete"``: ``Discrete(3)`` — 0 go (the
@@ -64,15 +61,18 @@ class PaddyAvoidEnv(gym.Env):
 
     ## Observation Space
 
-    ``"ground_truth"`` and ``"tracks"``: ``Dict(obstacles=Box(K, 11), machine=Box(3))``,
-    float32. Each obstacle row, nearest first (absent rows all zero): present, person,
-    water_buffalo, x ahead, y left (m, machine frame, origin under the rear axle), relative
-    velocity vx, vy (m/s), image box x1, y1, x2, y2 (divided by the image size; zeros when
-    out of view). ``machine``: speed (m/s), cross-track error (m), progress (0..1 of
-    ``goal_distance``). Ground truth lists every actor (also outside the camera's view);
-    tracks list deep SORT's confirmed tracks with a ground position, velocity estimated from
-    their positions. ``"image"``: the camera frame, ``Box(0, 255, (H, W, 3), uint8)`` with
-    ``image_size = [W, H]``.
+    One class per mode in :mod:`paddysim.envs.observation` (registry ``OBSERVATIONS``).
+    ``"ground_truth"``, ``"tracks"`` and ``"pem"``: ``Dict(obstacles=Box(K, 11),
+    machine=Box(3))``, float32, and with ``memory: true`` also ``memory=Box(5)`` (the
+    blind-zone memory, :mod:`paddysim.envs.memory`). Each obstacle row, nearest first
+    (absent rows all zero): present, person, water_buffalo, x ahead, y left (m, machine
+    frame, origin under the rear axle), relative velocity vx, vy (m/s), image box x1, y1,
+    x2, y2 (divided by the image size; zeros when out of view). ``machine``: speed (m/s),
+    cross-track error (m), progress (0..1 of ``goal_distance``). Ground truth lists every
+    actor (also outside the camera's view); tracks list deep SORT's confirmed tracks with a
+    ground position, velocity estimated from their positions; pem lists the error model's
+    tracks, read the same way. ``"image"``: the camera frame, ``Box(0, 255, (H, W, 3),
+    uint8)`` with ``image_size = [W, H]`` (no ``memory``).
 
     ## Rewards
 
@@ -102,15 +102,16 @@ class PaddyAvoidEnv(gym.Env):
     ## Arguments
 
     ``gymnasium.make("paddysim/PaddyAvoid-v0", scenario="crossing_farmer", obs="tracks",
-    render_mode="rgb_array", **config)`` — ``scenario`` a shipped name or a file; ``obs``
-    ground_truth | tracks | image; ``render_mode`` None or "rgb_array" (the camera frame);
+    render_mode="rgb_array", **config)`` — ``scenario`` a shipped name, a family or a file;
+    ``obs`` ground_truth | tracks | image | pem; ``action`` continuous | discrete;
+    ``render_mode`` None or "rgb_array" (the camera frame);
     ``config`` a partial dict and/or keyword settings merged into
     :func:`paddysim.envs.default_config` (an unknown key is an error naming it).
     ``step_aside={"enabled": True}`` makes farmers step out of the machine's way.
     ``info`` carries ``min_distance`` (m), ``time_to_collision`` (s, inf when not closing),
-    ``collision``, ``near_miss``, ``reached_goal``, ``tracks`` (deep SORT's output, obs
-    "tracks"), ``ground_truth`` (every actor's class, position, velocity and distance) and
-    ``reward_parts``.
+    ``collision``, ``near_miss``, ``reached_goal``, ``tracks`` (deep SORT's output with obs
+    "tracks", the error model's with "pem"), ``ground_truth`` (every actor's class,
+    position, velocity and distance) and ``reward_parts``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -128,11 +129,12 @@ class PaddyAvoidEnv(gym.Env):
                              f"{', '.join(self.metadata['render_modes'])}")
         self.render_mode = render_mode
         self.obs_mode = cfg["obs"]
+        kind = observation_class(self.obs_mode)
         self._family = family.parse(cfg["scenario"])
         base = family.base_scenario(cfg["scenario"]) if self._family else \
             load_scenario(cfg["scenario"])
-        size = tuple(cfg["image_size"]) if self.obs_mode == "image" else None
-        self._scenario = base.with_overrides(size=size, reflections=cfg["reflections"])
+        self._scenario = base.with_overrides(size=kind.camera_size(cfg),
+                                             reflections=cfg["reflections"])
         data = self._scenario.data
         self.world_dt = float(data["time_step"])
         rate = cfg["policy_frequency"] or float(data["camera"]["rate"])
@@ -140,43 +142,34 @@ class PaddyAvoidEnv(gym.Env):
         self.dt = self.substeps * self.world_dt
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.dt}
         self.cruise_speed = min(float(data["transplanter"]["speed"]), cfg["v_max"])
-        self._renders = self.obs_mode in ("tracks", "image") or render_mode == "rgb_array"
+        self._renders = kind.renders or render_mode == "rgb_array"
         user_perception = dict(cfg["perception"] or {})
-        pem_file = user_perception.pop("pem", None)
-        checked = env_perception_config(user_perception)  # a bad key fails in every mode
-        self._perception_cfg = checked if self.obs_mode == "tracks" else None
-        self._pem_model = PerceptionErrorModel.load(pem_file) if self.obs_mode == "pem" \
-            else None
-        self._pem: PemTracks | None = None
-        k = cfg["max_obstacles"]
-        if cfg["action"] == "discrete":
-            self.action_space = spaces.Discrete(len(DISCRETE_ACTIONS))
-        else:
-            off = cfg["max_lateral_offset"]
-            self.action_space = spaces.Box(np.array([0.0, -off], np.float32),
-                                           np.array([cfg["v_max"], off], np.float32),
-                                           dtype=np.float32)
-        if self.obs_mode == "image":
-            cam = self._scenario.data["camera"]
-            self.observation_space = ob.image_space(cam["width"], cam["height"])
-        else:
-            self.observation_space = ob.feature_space(k)
-        self._memory = None
-        if cfg["memory"]:
-            if self.obs_mode == "image":
-                raise InputError("PaddyAvoid config: memory needs a feature observation "
-                                 "(ground_truth, tracks or pem), not obs='image'")
-            self.observation_space = spaces.Dict({**self.observation_space.spaces,
-                                                  "memory": blind_memory.space()})
-            self._memory = blind_memory.BlindZoneMemory(self)
+        # the PEM file of obs="pem" (None = the shipped one) and the checked pipeline
+        # settings of obs="tracks": a bad key fails in every mode
+        self.pem_file = PEM.settings["pem"].validate(user_perception.pop("pem", None),
+                                                     "perception.pem", "PaddyAvoid config")
+        self.perception_settings = env_perception_config(user_perception)
         self.world: World | None = None
-        self.perception = None
-        self._tracks = ob.TrackFeatures(k, self.dt)
+        self.action_type: ActionType = action_factory(self, cfg)
+        self.action_space = self.action_type.space()
+        self.observation_type: ObservationType = observation_factory(self, cfg)
+        self.observation_space = self.observation_type.space()
         self._delay = int(cfg["action_delay"])
         self._pending: list[tuple[float, float]] = []
         self._step_aside = StepAside(cfg["step_aside"]) if cfg["step_aside"]["enabled"] \
             else None
         self._frame = None
+
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario every episode starts from (before its per-episode draw)."""
+        return self._scenario
+
+    @property
+    def perception(self):
+        """The episode's perception pipeline of ``obs="tracks"``; None in other modes or
+        before the first ``reset``."""
+        return getattr(self.observation_type, "pipeline", None)
 
     # --- episode ----------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -195,17 +188,7 @@ class PaddyAvoidEnv(gym.Env):
         if self.world is not None:
             self.world.close()
         self.world = World(scenario, render=self._renders, use_egl=self._renders)
-        self._truth_features = ob.GroundTruthFeatures(self.config["max_obstacles"],
-                                                      self.world.camera_cfg, self.world.actors)
-        if self._perception_cfg is not None:
-            self.perception = perception_pipeline.PerceptionPipeline(self._perception_cfg,
-                                                                     world_seed)
-        if self._pem_model is not None:
-            self._pem = PemTracks(self._pem_model, self.world.camera_cfg, self.dt,
-                                  stream(world_seed, "pem"))
-        self._tracks.reset()
-        if self._memory is not None:
-            self._memory.reset()
+        self.observation_type.reset(world_seed)
         if self._step_aside is not None:
             self._step_aside.reset()
         self.t = 0.0
@@ -221,7 +204,7 @@ class PaddyAvoidEnv(gym.Env):
     def step(self, action):
         assert self.world is not None, "call reset() before step()"
         world = self.world
-        speed, offset = self._decode(action)
+        speed, offset = self.action_type.act(action)
         if self._delay:  # act on the command given action_delay steps ago
             self._pending.append((speed, offset))
             speed, offset = self._pending.pop(0)
@@ -237,7 +220,7 @@ class PaddyAvoidEnv(gym.Env):
         d_min = float(d.min()) if len(d) else float("inf")
         collision = is_collision(d, self._ahead_of_middle(), world.machine.state.speed,
                                  self.config)
-        reached = self._progress_m() >= self.config["goal_distance"] or \
+        reached = self.progress_m() >= self.config["goal_distance"] or \
             world.follower.s >= world.path.length - 0.35
         terminated = collision or reached
         truncated = not terminated and self.t >= self.config["time_limit"] - 1e-9
@@ -250,18 +233,8 @@ class PaddyAvoidEnv(gym.Env):
         info["reward_parts"] = parts
         return obs, r, terminated, truncated, info
 
-    def _decode(self, action) -> tuple[float, float]:
-        if isinstance(self.action_space, spaces.Discrete):
-            a = int(np.asarray(action).item())
-            if not 0 <= a < len(DISCRETE_ACTIONS):
-                raise ValueError(f"PaddyAvoid: action {a} is not in 0..2 (go, slow, stop)")
-            return (self.cruise_speed, self.cruise_speed * self.config["slow_fraction"],
-                    0.0)[a], 0.0
-        a = np.clip(np.asarray(action, np.float64).reshape(2), self.action_space.low,
-                    self.action_space.high)
-        return float(a[0]), float(a[1])
-
-    def _progress_m(self) -> float:
+    def progress_m(self) -> float:
+        """Metres gained along the path since the episode's start."""
         return self._s - self._s0
 
     def _distances(self) -> np.ndarray:
@@ -279,39 +252,18 @@ class PaddyAvoidEnv(gym.Env):
         return np.array([c * (a.motion.x - st.x) + s * (a.motion.y - st.y) - mid
                          for a in self.world.actors])
 
-    def _machine_velocity(self) -> np.ndarray:
+    def machine_velocity(self) -> np.ndarray:
+        """The machine's velocity (2,) m/s in the field frame."""
         st = self.world.machine.state
         return np.array([st.speed * math.cos(st.yaw), st.speed * math.sin(st.yaw)])
 
     # --- observation and info ---------------------------------------------------------
     def _observe(self, status) -> tuple[Any, dict]:
-        world, extra = self.world, {"tracks": [], "frame_truth": None}
-        self._frame = None
-        if self.obs_mode == "image":
-            self._frame = world.render()
-            return self._frame.rgb, extra
-        st = world.machine.state
-        vel = self._machine_velocity()
-        if self.obs_mode == "tracks":
-            frame = self._frame = world.render()
-            gts = groundtruth.compute(frame, world.actors, world.uid_to_actor)
-            result = self.perception(frame, gts)
-            extra = {"tracks": list(result.tracks), "frame_truth": gts}
-            h, w = frame.rgb.shape[:2]
-            obstacles = self._tracks(result.tracks, st.xy, st.yaw, vel, w, h)
-        elif self.obs_mode == "pem":
-            tracks = self._pem(world)
-            extra = {"tracks": tracks, "frame_truth": None}
-            cam = world.camera_cfg
-            obstacles = self._tracks(tracks, st.xy, st.yaw, vel, cam.width, cam.height)
-        else:
-            obstacles = self._truth_features(world, vel)
-        progress = self._progress_m() / self.config["goal_distance"]
-        obs = {"obstacles": obstacles,
-               "machine": ob.machine_features(st.speed, status.cross_track, progress)}
-        if self._memory is not None:
-            obs["memory"] = self._memory.update(obs)
-        return obs, extra
+        """The observation and what ``info`` reports of it (tracks, frame truth)."""
+        ot = self.observation_type
+        obs = ot.observe(status)
+        self._frame = ot.frame
+        return obs, {"tracks": ot.tracks, "frame_truth": ot.frame_truth}
 
     def _time_to_collision(self, d: np.ndarray) -> float:
         """Seconds until the nearest gap closes at the current closing speeds (inf when
@@ -344,7 +296,7 @@ class PaddyAvoidEnv(gym.Env):
                  for a, dist in zip(world.actors, d.tolist(), strict=True)]
         return {
             "t": self.t,
-            "progress_m": self._progress_m(),
+            "progress_m": self.progress_m(),
             "speed": float(world.machine.state.speed),
             "cross_track": float(status.cross_track),
             "min_distance": d_min,

@@ -4,8 +4,9 @@ one perception key, in one table (scenario × setting) of identity figures.
 Each setting is a full suite run into ``OUT/KEY=VALUE/`` (closed loop, the same seeds:
 the world does not depend on perception, so every setting sees the same frames). The
 table (``compare.md``, ``compare.json`` in ``OUT``) holds per scenario and setting IDSW,
-IDF1, HOTA, AssA and the tracker's median ms per frame; a last block gives each
-setting's totals (IDSW summed, the others averaged).
+IDF1, HOTA, AssA and the tracker's median ms per frame; a last block gives, per setting,
+the figures over its scenarios two ways: ``combined`` (TrackEval's: counts summed over the
+scenarios, then the metric; so IDSW is the sum) and ``mean of scenarios`` (unweighted).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from paddysim.evaluation import suite
 from paddysim.loop import pipeline, runner
 from paddysim.util.fileio import write_json_atomic, write_text_atomic
 from perception.errors import InputError
+from perception.tables import markdown_table
 
 COLUMNS = [("IDSW", "tracking.IDSW"), ("IDF1", "tracking.IDF1"), ("HOTA", "tracking.HOTA"),
            ("AssA", "tracking.AssA"), ("track ms", "timing.track_ms")]
@@ -58,35 +60,29 @@ def run_compare(scenarios: list, out_dir: Path, base: dict, options: runner.RunO
             row.update({c: suite.lookup(r.report, k) for c, k in COLUMNS})
             data["rows"].append(row)
     for label, results in settings:
-        ok = [r for r in results if r.error is None]
+        ok = [r.report for r in results if r.error is None]
         tot: dict = {"setting": label, "scenarios": len(results), "errors": len(results) - len(ok)}
-        for c, k in COLUMNS:
-            vals = [suite.lookup(r.report, k) for r in ok]
-            vals = [v for v in vals if v is not None]
-            tot[c] = (sum(vals) if c == "IDSW" else round(sum(vals) / len(vals), 4)) \
-                if vals else None
+        for name, figures in (suite.summary_figures(ok, COLUMNS) if ok else {}).items():
+            tot[name] = {c: None if v is None else v if isinstance(v, int) else round(v, 4)
+                         for c, v in figures.items()}
         data["totals"].append(tot)
     write_json_atomic(out_dir / "compare.json", data)
     write_text_atomic(out_dir / "compare.md", markdown(data) + "\n")
     return data
 
 
-def _fmt(v) -> str:
-    if v is None:
-        return "-"
-    return str(v) if isinstance(v, int) else f"{v:.3f}"
-
-
 def markdown(data: dict) -> str:
-    """The comparison as a Markdown table (rows scenario × setting, then the totals)."""
+    """The comparison as a Markdown table: rows scenario × setting, then per setting its
+    ``combined`` and ``mean of scenarios`` rows (see :func:`suite.summary_figures`)."""
     cols = data["columns"]
-    lines = ["| scenario | setting | " + " | ".join(cols) + " |",
-             "|---|---|" + "---|" * len(cols)]
+    rows = []
     for row in data["rows"]:
-        cells = ["ERROR"] * len(cols) if row["error"] else [_fmt(row[c]) for c in cols]
-        lines.append(f"| {row['scenario']} | {row['setting']} | " + " | ".join(cells) + " |")
+        cells = ["ERROR"] * len(cols) if row["error"] else [suite.format_cell(row[c])
+                                                             for c in cols]
+        rows.append([row["scenario"], row["setting"], *cells])
     for tot in data["totals"]:
-        name = "**all** (IDSW summed, others mean)"
-        lines.append(f"| {name} | {tot['setting']} | "
-                     + " | ".join(_fmt(tot[c]) for c in cols) + " |")
-    return "\n".join(lines)
+        for name in (suite.COMBINED, suite.MEAN):
+            figures = tot.get(name, {})
+            rows.append([f"**{name}**", tot["setting"],
+                         *[suite.format_cell(figures.get(c)) for c in cols]])
+    return markdown_table(["scenario", "setting", *cols], rows)

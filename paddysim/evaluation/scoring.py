@@ -67,10 +67,10 @@ def per_frame_iou(rec: RunRecorder, min_visibility: float, min_height: float) ->
     out = np.full(rec.frames, np.nan)
     if not len(gt):
         return out
-    rows = rows_from_array(gt, "gt", "gt.txt")
+    rows, det = rows_from_array(gt, "gt", "gt.txt"), rows_from_array(dets, "dets", "det.txt")
     _, care = gt_classes_and_care(rows, min_visibility, min_height)
-    m = match_detections(gt[:, 0], gt[:, 2:6], dets[:, 0], dets[:, 2:6], dets[:, 6])
-    frames = gt[care, 0].astype(int) - 1
+    m = match_detections(rows.frame, rows.box, det.frame, det.box, det.conf)
+    frames = rows.frame[care] - 1
     sums = np.bincount(frames, m.gt_strict_iou[care], minlength=rec.frames)
     counts = np.bincount(frames, minlength=rec.frames)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -3,7 +3,9 @@
 Scenario files may carry ``expect:``, a mapping from a dotted report key to bounds, e.g.
 ``{tracking.IDSW: {max: 0}, detection.mIoU: {min: 0.75}}``. A suite runs each selected
 scenario through the closed loop, checks its expectations, and writes ``summary.json``,
-``summary.md`` and (optionally) JUnit XML.
+``summary.md`` and (optionally) JUnit XML. Beside the per-scenario figures, both give the
+figures over all scenarios that ran, ``combined`` (TrackEval's way: counts summed, then
+the metric) and ``mean of scenarios`` (unweighted); see :func:`summary_figures`.
 """
 
 from __future__ import annotations
@@ -17,10 +19,14 @@ from xml.sax.saxutils import quoteattr
 from paddysim.loop import pipeline, runner
 from paddysim.scenario import Scenario
 from paddysim.util.fileio import write_json_atomic, write_text_atomic
+from perception.metrics.combine import combine_counts, mean_of
+from perception.tables import markdown_table
 
 TABLE_KEYS = [("mIoU", "detection.mIoU"), ("AP50", "detection.AP50"),
               ("MOTA", "tracking.MOTA"), ("IDF1", "tracking.IDF1"), ("HOTA", "tracking.HOTA"),
               ("IDSW", "tracking.IDSW"), ("FPS", "timing.e2e_fps")]
+COMBINED = "combined"
+MEAN = "mean of scenarios"
 
 
 def lookup(report: dict, dotted: str):
@@ -87,28 +93,55 @@ def run_suite(scenarios: list[Scenario], out_dir: Path, perception_config: dict,
     return results
 
 
-def _cell(report: dict, key: str) -> str:
-    v = lookup(report, key)
+def format_cell(v: object) -> str:
+    """A figure as a table cell: ``-`` when absent, integers as they are, else 3 decimals."""
     if v is None:
         return "-"
     return str(v) if isinstance(v, int) else f"{v:.3f}"
 
 
+def summary_figures(reports: list[dict], keys: list[tuple[str, str]]) -> dict[str, dict]:
+    """Figures over several scenarios' reports, two ways, each column of ``keys``
+    (``(column, dotted report key)``) in both:
+
+    - ``combined``: TrackEval's combination, counts summed over the scenarios first
+      (:func:`perception.metrics.combine.combine_counts` on each report's
+      ``tracking.counts``); ``None`` for a column that is not a combinable tracking
+      figure, or when a report carries no counts;
+    - ``mean of scenarios``: the unweighted mean of the per-scenario values (every
+      scenario counts once, however long), ``None`` where no scenario has the value.
+    """
+    counts = [lookup(r, "tracking.counts") for r in reports]
+    combined = combine_counts(counts) if counts and all(c is not None for c in counts) else {}
+    out: dict[str, dict] = {COMBINED: {}, MEAN: {}}
+    for column, dotted in keys:
+        group, _, name = dotted.partition(".")
+        out[COMBINED][column] = combined.get(name) if group == "tracking" else None
+        out[MEAN][column] = mean_of(lookup(r, dotted) for r in reports)
+    return out
+
+
 def table(results: list[ScenarioResult], markdown: bool = False) -> str:
-    """One line per scenario with the key figures; failed expectations marked with ✗."""
+    """One line per scenario with the key figures; failed expectations marked with ✗.
+
+    Below them, over the scenarios that ran, a ``combined`` line (TrackEval's counts-first
+    combination; ``-`` for the figures it does not cover) and a ``mean of scenarios``
+    line (:func:`summary_figures`)."""
     head = ["scenario", *[k for k, _ in TABLE_KEYS], "result"]
     rows = []
     for r in results:
         failed = {c.key for c in r.checks if not c.passed}
         cells = [r.name]
         for _, key in TABLE_KEYS:
-            cells.append(_cell(r.report, key) + (" ✗" if key in failed else ""))
+            cells.append(format_cell(lookup(r.report, key)) + (" ✗" if key in failed else ""))
         cells.append("ERROR" if r.error else ("pass" if r.passed else "FAIL"))
         rows.append(cells)
+    ran = [r.report for r in results if r.error is None]
+    if ran:
+        for label, figures in summary_figures(ran, TABLE_KEYS).items():
+            rows.append([label, *[format_cell(figures[k]) for k, _ in TABLE_KEYS], ""])
     if markdown:
-        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-        lines += ["| " + " | ".join(c) + " |" for c in rows]
-        return "\n".join(lines)
+        return markdown_table(head, rows)
     widths = [max(len(str(x)) for x in col) for col in zip(head, *rows, strict=True)]
     fmt = "  ".join(f"{{:<{w}}}" for w in widths)
     return "\n".join([fmt.format(*head)] + [fmt.format(*c) for c in rows])
@@ -133,6 +166,9 @@ def write_outputs(results: list[ScenarioResult], out_dir: Path, junit: Path | No
                        "figures": {k: lookup(r.report, key) for k, key in TABLE_KEYS}}
                       for r in results],
     }
+    ran = [r.report for r in results if r.error is None]
+    if ran:
+        summary.update(summary_figures(ran, TABLE_KEYS))
     write_json_atomic(out_dir / "summary.json", summary)
     md = ["# paddysim suite", "", table(results, markdown=True), ""]
     fails = failures(results)

@@ -8,26 +8,52 @@ Every random draw comes from the generator it is given (the scenario's seed).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
+from perception.settings import Group, Setting, validate
+
+ORACLE = Group("oracle", "the oracle detector (--detector oracle): ground truth with noise, "
+               "misses and false positives", {
+    "box_noise": Setting("float", 0.0, "sigma of each box edge, as a fraction of the box size",
+                         minimum=0.0, maximum=1.0),
+    "miss_rate": Setting("float", 0.0, "probability a box is dropped", minimum=0.0,
+                         maximum=1.0),
+    "false_positives": Setting("float", 0.0, "mean spurious boxes per frame (Poisson)",
+                               minimum=0.0, maximum=100.0),
+    "score": Setting("float", 0.95, "the confidence given to every box", minimum=0.0,
+                     maximum=1.0),
+    "min_visibility": Setting("float", MIN_VISIBILITY, "ground truth less visible is not "
+                              "reported (as the scorer ignores it)", minimum=0.0, maximum=1.0),
+    "min_height": Setting("float", MIN_HEIGHT, "ground truth lower is not reported",
+                          unit="px", minimum=0.0, maximum=100_000.0),
+})
+
+
+def _default(name: str):
+    return field(default=ORACLE.settings[name].default)
 
 
 @dataclass
 class OracleConfig:
-    """``box_noise``: σ of each box edge as a fraction of the box size; ``miss_rate``:
-    probability a box is dropped; ``false_positives``: mean spurious boxes per frame
-    (Poisson); ``score``: the confidence given to every box; ``min_visibility`` and
-    ``min_height`` (px): ground truth below is not reported (as the scorer ignores it)."""
+    """The :data:`ORACLE` settings: ``box_noise``: σ of each box edge as a fraction of the
+    box size; ``miss_rate``: probability a box is dropped; ``false_positives``: mean
+    spurious boxes per frame (Poisson); ``score``: the confidence given to every box;
+    ``min_visibility`` and ``min_height`` (px): ground truth below is not reported (as the
+    scorer ignores it). Values out of range are an InputError."""
 
-    box_noise: float = 0.0
-    miss_rate: float = 0.0
-    false_positives: float = 0.0
-    score: float = 0.95
-    min_visibility: float = MIN_VISIBILITY
-    min_height: float = MIN_HEIGHT
+    box_noise: float = _default("box_noise")
+    miss_rate: float = _default("miss_rate")
+    false_positives: float = _default("false_positives")
+    score: float = _default("score")
+    min_visibility: float = _default("min_visibility")
+    min_height: float = _default("min_height")
+
+    def __post_init__(self) -> None:
+        validate(ORACLE, {f.name: getattr(self, f.name) for f in fields(self)},
+                 "oracle settings")
 
 
 class OracleDetector:

@@ -11,9 +11,8 @@ are what ``paddysim sweep --set`` changes.
 from __future__ import annotations
 
 import json
-from dataclasses import fields
 
-from paddysim.loop.oracle import OracleConfig, OracleDetector
+from paddysim.loop.oracle import ORACLE, OracleConfig, OracleDetector
 from paddysim.loop.stage import FrameResult
 from paddysim.sensors.ego_motion import EgoMotion
 from paddysim.util.rng import stream
@@ -22,19 +21,23 @@ from perception import build as perception_build
 from perception.build import merge_config as _merge
 from perception.build import set_dotted
 from perception.errors import InputError
+from perception.settings import PERCEPTION, Group, defaults
 
 DEFAULT_WEIGHTS = assets.DETECTOR_WEIGHTS
 DEFAULT_ENCODER = assets.ENCODER_WEIGHTS
 
-__all__ = ["DEFAULT_ENCODER", "DEFAULT_WEIGHTS", "PerceptionPipeline", "build",
+__all__ = ["DEFAULT_ENCODER", "DEFAULT_WEIGHTS", "SCHEMA", "PerceptionPipeline", "build",
            "default_config", "merge_config", "recorded_settings", "set_dotted"]
+
+
+# the closed loop's settings schema: perception's groups and the oracle's
+SCHEMA = Group("", "the closed loop's perception settings",
+               groups={**PERCEPTION.groups, "oracle": ORACLE})
 
 
 def default_config() -> dict:
     """Every perception setting with its default (perception's and the oracle's)."""
-    config = perception_build.default_config()
-    config["oracle"] = {f.name: f.default for f in fields(OracleConfig)}
-    return config
+    return defaults(SCHEMA)
 
 
 def recorded_settings(config: dict) -> dict:
@@ -52,10 +55,11 @@ def recorded_settings(config: dict) -> dict:
     return out
 
 
-def merge_config(user: dict | None, base: dict | None = None, where: str = "config") -> dict:
-    """``base`` (default: :func:`default_config`) updated with ``user``; unknown keys are an
-    InputError naming the key."""
-    return _merge(user, base if base is not None else default_config(), where)
+def merge_config(user: dict | None, base: dict | None = None, where: str = "config",
+                 prefix: str = "") -> dict:
+    """``base`` (default: :func:`default_config`) updated with ``user``, every value checked
+    against :data:`SCHEMA`; a bad key or value is an InputError naming it."""
+    return _merge(user, base, where, schema=SCHEMA, prefix=prefix)
 
 
 class PerceptionPipeline:

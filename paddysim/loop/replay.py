@@ -14,7 +14,6 @@ A recorded run folder must hold ``scenario.yaml``, ``gt.jsonl``, ``det.txt`` and
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -23,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
+from paddysim.loop.run_folder import RunFolder
 from paddysim.loop.stage import FrameResult
-from paddysim.scenario import Scenario, load_scenario
 from paddysim.sensors.groundtruth import GroundTruth
 from perception.errors import InputError
-from perception.mot_io import read_detections, recorded_detections
+from perception.mot_io import recorded_detections
 from perception.stack import timing_ms
 from perception.tracking.registry import build_tracker
 
@@ -43,33 +42,28 @@ class ReplayFrame:
 
 
 class RecordedRun:
-    """A run folder as recorded: scenario, frame count, ground truth, detections."""
+    """A run folder as recorded: scenario, frame count, ground truth, detections (read and
+    checked by :class:`paddysim.loop.run_folder.RunFolder`)."""
 
     def __init__(self, run_dir: str | Path) -> None:
-        self.dir = Path(run_dir)
-        if not self.dir.is_dir():
-            raise InputError(f"--replay {self.dir}: no such run folder")
-        missing = [n for n in REQUIRED if not (self.dir / n).is_file()]
-        if missing:
-            raise InputError(f"--replay {self.dir}: not a recorded run with perception; it lacks "
-                             f"{', '.join(missing)} (a run of `paddysim run scenario …` with a "
-                             "detector writes them)")
-        self.scenario = _scenario(self.dir / "scenario.yaml")
-        report = _report(self.dir / "report.json")
-        self.frames = _frames(self.dir / "report.json", report)
-        rows = read_detections(self.dir / "det.txt")
-        if len(rows) and int(rows[-1, 0]) > self.frames:
-            raise InputError(f"{self.dir / 'det.txt'}: frame {int(rows[-1, 0])} is past the "
-                             f"run's {self.frames} frames (report.json)")
+        folder = RunFolder(run_dir, "--replay")
+        self.dir = folder.dir
+        folder.require(REQUIRED, "not a recorded run with perception (a run of `paddysim "
+                       "run scenario …` with a detector writes them)")
+        self.scenario = folder.scenario()
+        report = folder.report()
+        self.frames = folder.frames
+        rows = folder.detections(self.frames)
         self._dets, self._feats = recorded_detections(rows)
-        self._bounds = np.searchsorted(rows[:, 0], np.arange(1, self.frames + 2))
-        self._gts = _ground_truth(self.dir / "gt.jsonl", self.frames)
+        self._frame_of_row = rows[:, 0]
+        self._gts = {frame: [GroundTruth.from_json(r) for r in records]
+                     for frame, records in folder.ground_truth(self.frames).items()}
         self.recorded_settings = _recorded_settings(report)
 
     def detections(self, frame_no: int) -> tuple[np.ndarray, np.ndarray | None]:
         """Frame ``frame_no`` (from 1): ``(N, 6)`` float64 x1, y1, x2, y2, score, class and
         ``(N, D)`` float32 features (None when the run recorded none)."""
-        a, b = int(self._bounds[frame_no - 1]), int(self._bounds[frame_no])
+        a, b = (int(k) for k in np.searchsorted(self._frame_of_row, (frame_no, frame_no + 1)))
         return self._dets[a:b], None if self._feats is None else self._feats[a:b]
 
     @property
@@ -81,35 +75,6 @@ class RecordedRun:
         return self._gts.get(frame_no, [])
 
 
-def _scenario(path: Path) -> Scenario:
-    import yaml
-
-    scenario = load_scenario(str(path))
-    try:
-        name = yaml.safe_load(path.read_text(encoding="utf-8")).get("name")
-    except (yaml.YAMLError, AttributeError):
-        name = None
-    return Scenario(str(name or path.parent.name), path, scenario.data)
-
-
-def _report(path: Path) -> object:
-    """report.json parsed (an InputError naming the file when it is not JSON)."""
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as err:
-        raise InputError(f"{path}: not a run report with a 'frames' count ({err})") from None
-
-
-def _frames(path: Path, report: object) -> int:
-    try:
-        frames = report["frames"]  # type: ignore[index]
-    except (KeyError, TypeError) as err:
-        raise InputError(f"{path}: not a run report with a 'frames' count ({err})") from None
-    if not isinstance(frames, int) or frames < 1:
-        raise InputError(f"{path}: 'frames' is {frames!r}; expected a whole number >= 1")
-    return frames
-
-
 def _recorded_settings(report: object) -> dict:
     """The ``detector`` and ``encoder`` groups of the run's ``perception.settings`` ({} for
     a run recorded before reports carried them)."""
@@ -118,24 +83,6 @@ def _recorded_settings(report: object) -> dict:
     if not isinstance(settings, dict):
         return {}
     return {k: settings[k] for k in ("detector", "encoder") if isinstance(settings.get(k), dict)}
-
-
-def _ground_truth(path: Path, frames: int) -> dict[int, list[GroundTruth]]:
-    out: dict[int, list[GroundTruth]] = {}
-    with path.open(encoding="utf-8") as fh:
-        for number, line in enumerate(fh, start=1):
-            if not line.strip():
-                continue
-            try:
-                g = GroundTruth.from_json(json.loads(line))
-            except (ValueError, KeyError, TypeError) as err:
-                raise InputError(f"{path}, line {number}: not a ground-truth record "
-                                 f"({type(err).__name__}: {err})") from None
-            if not 1 <= g.frame <= frames:
-                raise InputError(f"{path}, line {number}: field 'frame' is {g.frame}; the run "
-                                 f"has frames 1 to {frames}")
-            out.setdefault(g.frame, []).append(g)
-    return out
 
 
 class RecordedSource:
@@ -204,9 +151,10 @@ def check_scenario(run: RecordedRun, name: str) -> None:
 
 
 def replay_run(run_dir: str | Path, out_dir: str | Path, config: dict, options=None,
-               scenario_name: str | None = None) -> dict:
+               scenario_name: str | None = None, overwrite: bool = False) -> dict:
     """Replay the recorded run ``run_dir`` with the perception ``config`` (its ``tracker``
-    group) into ``out_dir``; returns the report (also in report.json)."""
+    group) into ``out_dir`` (``overwrite``: as :func:`paddysim.loop.runner.run`); returns
+    the report (also in report.json)."""
     from paddysim.loop import runner
 
     run = RecordedRun(run_dir)
@@ -217,4 +165,5 @@ def replay_run(run_dir: str | Path, out_dir: str | Path, config: dict, options=N
     options = options or runner.RunOptions()
     options.video = False
     stage = ReplayStage(run, config["tracker"])
-    return runner.run(run.scenario, out_dir, options, stage, source=RecordedSource(run))
+    return runner.run(run.scenario, out_dir, options, stage, source=RecordedSource(run),
+                      overwrite=overwrite)

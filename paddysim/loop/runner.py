@@ -4,8 +4,10 @@ ground truth, (optionally) run perception on it, and write the run folder.
 Run folder (``runs/NAME-STAMP/`` by default): ``scenario.yaml`` (resolved), ``gt.txt``
 (MOTChallenge), ``gt.jsonl`` (every ground-truth field, one actor-frame per line),
 ``video.mp4`` and ``report.json``; perception adds ``det.txt`` and ``tracks.txt``.
-Files are written under temporary names and renamed when the run completes, so an
-interrupted run leaves no half-written file under a final name.
+A run writes into a hidden staging folder beside its run folder, renamed into place only
+when the run completes (:func:`perception.fileio.staged_dir`): a failed or interrupted run
+leaves an existing folder exactly as it was and nothing of its own anywhere, and a finished
+folder holds only the files of its own run.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ from paddysim.loop import video
 from paddysim.loop.sources import FrameSource, WorldSource
 from paddysim.loop.stage import FrameResult, as_stage
 from paddysim.scenario import Scenario
-from paddysim.util.fileio import temp_path_for, write_json_atomic, write_text_atomic
+from paddysim.util.fileio import check_out_dir, staged_dir, write_json_atomic, write_text_atomic
+from perception.errors import InputError
 from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
 from perception.mot_io import detection_lines, gt_line, track_lines
 
@@ -77,31 +80,41 @@ class _Progress:
 
 
 def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = None,
-        perception=None, source: FrameSource | None = None) -> dict:
-    """Run ``scenario`` into ``out_dir`` and return the report (also in report.json).
+        perception=None, source: FrameSource | None = None, overwrite: bool = False) -> dict:
+    """Run ``scenario`` into the run folder ``out_dir`` and return the report (also in
+    report.json).
 
     ``perception``: None (ground truth only), a :class:`paddysim.loop.stage.PerceptionStage`
     (inline, overlapped, replay …) or a callable ``(frame, gts) -> FrameResult`` (run
     inline, e.g. a :class:`paddysim.loop.pipeline.PerceptionPipeline`). ``source``: where frames
     and their ground truth come from (default: the world, rendered; a replay passes the
-    recorded run's).
+    recorded run's). ``out_dir`` must be absent or empty unless ``overwrite``, which
+    replaces it whole once the run is complete (an InputError before any work otherwise).
     """
     options = options or RunOptions()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    stage = as_stage(perception)
+    try:
+        check_out_dir(out_dir, overwrite)
+    except InputError:
+        if stage:
+            stage.close()  # refused before the run began: free the perception (a worker)
+        raise
+    with staged_dir(out_dir, overwrite) as work:
+        return _run_into(work, scenario, options, stage, perception, source)
+
+
+def _run_into(out: Path, scenario: Scenario, options: RunOptions, stage, perception,
+              source: FrameSource | None) -> dict:
+    """The run itself, writing into ``out`` (the staging folder): see :func:`run`."""
     n_frames = frame_count(scenario, options)
     source = source if source is not None else WorldSource(scenario)
     n_frames = source.frame_limit(n_frames)
     write_text_atomic(out / "scenario.yaml", scenario.to_yaml())
-    paths = {name: out / name for name in ("gt.txt", "gt.jsonl", "det.txt", "tracks.txt",
-                                           "video.mp4")}
-    partial = {name: temp_path_for(path) for name, path in paths.items()}
     gt_lines: list[str] = []
-    stage = as_stage(perception)
     settings = getattr(perception, "settings", None)  # the perception settings, when known
-    writers = {name: open(partial[name], "w", encoding="utf-8")  # noqa: SIM115
+    writers = {name: open(out / name, "w", encoding="utf-8")  # noqa: SIM115
                for name in ("gt.jsonl",) + (("det.txt", "tracks.txt") if stage else ())}
-    vid = video.VideoWriter(partial["video.mp4"], scenario.data["camera"]["rate"]) \
+    vid = video.VideoWriter(out / "video.mp4", scenario.data["camera"]["rate"]) \
         if options.video and source.has_images else None
     progress = _Progress(n_frames, options.progress, scenario.name)
     recorder = RunRecorder()
@@ -142,9 +155,7 @@ def run(scenario: Scenario, out_dir: str | Path, options: RunOptions | None = No
             fh.close()
         if vid is not None:
             vid.close()
-    partial["gt.txt"].write_text("\n".join(gt_lines) + ("\n" if gt_lines else ""))
-    for name in list(writers) + ["gt.txt"] + (["video.mp4"] if vid is not None else []):
-        partial[name].replace(paths[name])
+    (out / "gt.txt").write_text("\n".join(gt_lines) + ("\n" if gt_lines else ""))
     report = {"scenario": scenario.name, "seed": scenario.seed, "frames": n_frames,
               "timing": {**source.timing(), "e2e_fps": round(n_frames / max(loop_s, 1e-9), 2)}}
     if stage:

@@ -10,6 +10,7 @@ share — so a sparse table still answers everywhere with the most specific data
 from __future__ import annotations
 
 import json
+import math
 from collections import Counter
 from pathlib import Path
 
@@ -18,11 +19,16 @@ import numpy as np
 from paddysim.pem import bins
 from paddysim.pem.fit import FORMAT, VERSION
 from perception.errors import InputError
+from perception.yamlio import read_text_checked
 
 DEFAULT_FILE = Path(__file__).resolve().parents[2] / "assets" / "pem" / "pem.json"
 
 
+MAX_BYTES = 64 << 20  # 64 MiB: the largest pem.json read
+
+
 def _need(data: dict, dotted: str, kind, source: str):
+    """The value at ``dotted``, which must be of ``kind`` (float admits int; numbers finite)."""
     node = data
     for key in dotted.split("."):
         if not isinstance(node, dict) or key not in node:
@@ -35,11 +41,56 @@ def _need(data: dict, dotted: str, kind, source: str):
     if isinstance(node, bool) or not isinstance(node, kinds):
         raise InputError(f"{source}: field {dotted} must be "
                          f"{' or '.join(k.__name__ for k in kinds)}, got {node!r:.60}")
+    if isinstance(node, float) and not math.isfinite(node):
+        raise InputError(f"{source}: field {dotted} must be a finite number, got {node!r}")
     return node
 
 
+def _is_int(v: object) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v: object) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _number(data: dict, dotted: str, source: str, low: float | None = None,
+            high: float | None = None, integer: bool = False) -> float | int:
+    """A finite number (an int when ``integer``) at ``dotted`` within ``[low, high]``."""
+    v = _need(data, dotted, int if integer else float, source)
+    if (low is not None and v < low) or (high is not None and v > high):
+        span = f"from {low} to {high}" if low is not None and high is not None else \
+            (f">= {low}" if low is not None else f"<= {high}")
+        raise InputError(f"{source}: field {dotted} is {v!r}; expected a number {span}")
+    return v
+
+
+def _numbers(data: dict, dotted: str, source: str, length: int | None = None,
+             low: float | None = None, high: float | None = None,
+             integer: bool = False) -> list:
+    """A list of finite numbers (ints when ``integer``) at ``dotted``, each within
+    ``[low, high]``, of ``length`` items when given."""
+    values = _need(data, dotted, list, source)
+    if length is not None and len(values) != length:
+        raise InputError(f"{source}: field {dotted} must hold {length} numbers, got "
+                         f"{len(values)}")
+    ok = _is_int if integer else _is_number
+    for i, v in enumerate(values):
+        if not ok(v) or (low is not None and v < low) or (high is not None and v > high):
+            kind = "an integer" if integer else "a finite number"
+            span = "" if low is None else (f" from {low} to {high}" if high is not None
+                                           else f" >= {low}")
+            raise InputError(f"{source}: field {dotted}[{i}] is {v!r:.60}; expected {kind}"
+                             f"{span}")
+    return values
+
+
 class PerceptionErrorModel:
-    """The model's parameters and look-ups (see :mod:`paddysim.pem.fit` for their meaning)."""
+    """The model's parameters and look-ups (see :mod:`paddysim.pem.fit` for their meaning).
+
+    Every field the sampler and ``pem report`` read is checked here, so a bad file fails
+    when it loads (InputError naming the field), never while an episode runs.
+    """
 
     def __init__(self, data: dict, source: str = "pem.json") -> None:
         self.data, self.source = data, source
@@ -47,29 +98,34 @@ class PerceptionErrorModel:
             raise InputError(f"{source}: field format must be {FORMAT!r} (not a pem.json "
                              "written by `paddysim pem fit`)")
         if data.get("version") != VERSION:
-            raise InputError(f"{source}: field version {data.get('version')!r} is not "
+            raise InputError(f"{source}: field version {data.get('version')!r:.60} is not "
                              f"{VERSION}")
-        edges = _need(data, "bins.range_m", list, source)
-        vis = _need(data, "bins.visibility", list, source)
+        edges = _numbers(data, "bins.range_m", source)
+        vis = _numbers(data, "bins.visibility", source)
         if list(map(float, edges)) != list(bins.RANGE_EDGES) or \
                 list(map(float, vis)) != list(bins.VISIBILITY_EDGES):
             raise InputError(f"{source}: field bins differs from this paddysim's bins "
                              "(refit with `paddysim pem fit`)")
-        self.min_trials = int(_need(data, "detection.min_trials", int, source))
+        self.min_trials = int(_number(data, "detection.min_trials", source, low=1,
+                                      integer=True))
         cells = _need(data, "detection.cells", list, source)
         full, no_posture, no_class, by_range = Counter(), Counter(), Counter(), Counter()
         full_n, no_posture_n, no_class_n, by_range_n = Counter(), Counter(), Counter(), Counter()
         total = [0, 0]
         for i, c in enumerate(cells):
-            try:
-                cls, posture = str(c["class"]), str(c["posture"])
-                rb, vb, n, k = (int(c[key]) for key in ("range_bin", "visibility_bin",
-                                                        "trials", "hits"))
-            except (KeyError, TypeError, ValueError):
-                raise InputError(f"{source}: field detection.cells[{i}] needs class, "
-                                 "posture, range_bin, visibility_bin, trials, hits") from None
+            keys = ("range_bin", "visibility_bin", "trials", "hits")
+            if not isinstance(c, dict) or not all(k in c for k in ("class", "posture", *keys)) \
+                    or not isinstance(c["class"], str) or not isinstance(c["posture"], str) \
+                    or not all(_is_int(c[k]) for k in keys):
+                raise InputError(f"{source}: field detection.cells[{i}] needs class and "
+                                 "posture (strings), range_bin, visibility_bin, trials and "
+                                 f"hits (integers); got {c!r:.80}")
+            cls, posture = c["class"], c["posture"]
+            rb, vb, n, k = (c[key] for key in keys)
             if not (0 <= rb < len(edges) - 1 and 0 <= vb < len(vis) - 1 and 0 <= k <= n):
-                raise InputError(f"{source}: field detection.cells[{i}] is out of range")
+                raise InputError(f"{source}: field detection.cells[{i}] is out of range (bins "
+                                 f"0..{len(edges) - 2} and 0..{len(vis) - 2}, 0 <= hits <= "
+                                 "trials)")
             for table, tn, key in ((full, full_n, (cls, posture, rb, vb)),
                                    (no_posture, no_posture_n, (cls, rb, vb)),
                                    (no_class, no_class_n, (rb, vb)),
@@ -82,49 +138,61 @@ class PerceptionErrorModel:
                         (by_range, by_range_n))
         self.overall = total[0] / total[1] if total[1] else 0.0
         self._cache: dict[tuple, float] = {}
-        noise = _need(data, "box_noise", dict, source)
-        for key in ("mean", "std", "rho"):
-            v = _need(data, f"box_noise.{key}", list, source)
-            if len(v) != 4:
-                raise InputError(f"{source}: field box_noise.{key} must hold 4 numbers")
-        self.noise_mean = [float(v) for v in noise["mean"]]
-        self.noise_std = [float(v) for v in noise["std"]]
-        self.noise_rho = [float(v) for v in noise["rho"]]
+        if "tracked" in data:
+            trials = _numbers(data, "tracked.trials", source, low=0, integer=True)
+            hits = _numbers(data, "tracked.hits", source, len(trials), low=0, integer=True)
+            if any(k > n for n, k in zip(trials, hits, strict=True)):
+                raise InputError(f"{source}: field tracked.hits exceeds tracked.trials")
+        _need(data, "box_noise", dict, source)
+        self.noise_mean = [float(v) for v in _numbers(data, "box_noise.mean", source, 4)]
+        self.noise_std = [float(v) for v in _numbers(data, "box_noise.std", source, 4, low=0)]
+        self.noise_rho = [float(v) for v in _numbers(data, "box_noise.rho", source, 4, low=-1,
+                                                     high=1)]
         tr = "tracking"
-        delay_values = _need(data, f"{tr}.confirmation_delay_frames.values", list, source)
-        delay_counts = _need(data, f"{tr}.confirmation_delay_frames.counts", list, source)
+        delay_values = _numbers(data, f"{tr}.confirmation_delay_frames.values", source, low=0,
+                                integer=True)
+        delay_counts = _numbers(data, f"{tr}.confirmation_delay_frames.counts", source,
+                                low=0)
         if len(delay_values) != len(delay_counts):
             raise InputError(f"{source}: field {tr}.confirmation_delay_frames: values and "
                              "counts differ in length")
+        if delay_counts and not 0 < sum(delay_counts) < math.inf:
+            raise InputError(f"{source}: field {tr}.confirmation_delay_frames.counts sum to "
+                             f"{sum(delay_counts)}; give at least one positive, finite "
+                             "count (or empty lists: a delay of 2 frames)")
         self.delay_values = np.array(delay_values or [2], int)
         counts = np.array(delay_counts or [1], float)
         self.delay_p = counts / counts.sum()
-        self.p_loss = float(_need(data, f"{tr}.loss_per_frame", float, source))
-        self.p_coast = float(_need(data, f"{tr}.coast_prob", float, source))
-        self.p_switch = float(_need(data, f"{tr}.id_switch_per_frame", float, source))
-        self.max_age = int(_need(data, f"{tr}.max_age_frames", int, source))
-        self.false_per_minute = float(_need(data, "false_tracks.per_minute", float, source))
-        self.false_durations = np.array(_need(data, "false_tracks.duration_frames", list,
-                                              source) or [1], int)
+        self.p_loss = float(_number(data, f"{tr}.loss_per_frame", source, 0, 1))
+        self.p_coast = float(_number(data, f"{tr}.coast_prob", source, 0, 1))
+        self.p_switch = float(_number(data, f"{tr}.id_switch_per_frame", source, 0, 1))
+        self.max_age = int(_number(data, f"{tr}.max_age_frames", source, low=0, integer=True))
+        self.false_per_minute = float(_number(data, "false_tracks.per_minute", source, low=0))
+        self.false_durations = np.array(_numbers(data, "false_tracks.duration_frames", source,
+                                                 low=1, integer=True) or [1], int)
         boxes = _need(data, "false_tracks.boxes", list, source)
-        try:
-            self.false_boxes = np.array(boxes, float).reshape(-1, 4)
-        except ValueError:
+        if not all(isinstance(b, list) and len(b) == 4 and all(map(_is_number, b))
+                   for b in boxes):
             raise InputError(f"{source}: field false_tracks.boxes must be [x1, y1, x2, y2] "
-                             "rows") from None
-        self.blind_zone_m = float(_need(data, "blind_zone.range_m", float, source))
+                             "rows of finite numbers")
+        self.false_boxes = np.array(boxes, float).reshape(-1, 4)
+        self.blind_zone_m = float(_number(data, "blind_zone.range_m", source, low=0))
+        # what `pem report` prints
+        _need(data, "fitted_from.runs", list, source)
+        for key in ("fitted_from.frames", "fitted_from.actor_frames", "false_tracks.count"):
+            _number(data, key, source, low=0, integer=True)
+        _number(data, "blind_zone.ahead_of_front_m", source, low=0)
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> PerceptionErrorModel:
         """Read ``path`` (default: the shipped ``assets/pem/pem.json``)."""
         path = Path(path) if path is not None else DEFAULT_FILE
+        text = read_text_checked(path, "perception error model", MAX_BYTES)
         try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except OSError as err:
-            raise InputError(f"{path}: cannot read the perception error model ({err.strerror})"
-                             ) from None
-        except (json.JSONDecodeError, UnicodeDecodeError) as err:
-            raise InputError(f"{path}: not JSON ({err})") from None
+            data = json.loads(text)
+        except (json.JSONDecodeError, RecursionError, ValueError) as err:
+            reason = "nested too deeply" if isinstance(err, RecursionError) else err
+            raise InputError(f"{path}: not JSON ({reason})") from None
         return cls(data, str(path))
 
     def p_detect(self, class_name: str, posture: str, range_m: float,

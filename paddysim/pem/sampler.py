@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from paddysim.envs.observation import camera_pose
+from paddysim.envs.geometry import camera_pose
 from paddysim.pem.model import PerceptionErrorModel
 
 

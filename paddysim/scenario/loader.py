@@ -11,6 +11,7 @@ import yaml
 
 from paddysim.scenario import schema
 from perception.errors import InputError
+from perception.yamlio import MAX_BYTES, read_text_checked
 
 SHIPPED_DIR = Path(os.environ.get("PADDYSIM_SCENARIOS",
                                   Path(__file__).resolve().parents[2] / "scenarios"))
@@ -86,10 +87,7 @@ def resolve_path(name_or_path: str) -> Path:
 def load_scenario(name_or_path: str) -> Scenario:
     """Load, validate and return a scenario; errors name the file, line and field."""
     path = resolve_path(name_or_path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as err:
-        raise InputError(f"{path}: cannot read the scenario file ({err})") from None
+    text = read_text_checked(path, "scenario", MAX_BYTES)
     raw, lines = schema.parse(text, str(path))
     if isinstance(raw, dict):
         raw.pop("name", None)  # a resolved scenario.yaml carries its name; accept it back

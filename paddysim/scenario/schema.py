@@ -8,27 +8,18 @@ returns a plain dict; it raises :class:`perception.errors.InputError` with
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 from typing import Any
 
-import yaml
-
 from perception.errors import InputError
+from perception.settings import Group, Setting
+from perception.yamlio import SafeLoader12, dotted_path, parse_yaml
 
 Number = (int, float)
 
-
-class ScenarioLoader(yaml.SafeLoader):
-    """PyYAML's safe loader with YAML 1.2 floats: ``1e3``, ``-2E-4`` and ``.5e1`` are
-    numbers (YAML 1.1 wants a dot and a signed exponent, ``1.0e+3``, and keeps ``1e3`` a
-    string, which surprises everyone)."""
-
-
-ScenarioLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)$"),
-    list("-+0123456789."))
+ScenarioLoader = SafeLoader12
+"""The scenario files' YAML loader: safe, YAML 1.2 floats (``1e3`` is a number), nesting
+bounded (see :mod:`perception.yamlio`)."""
 
 
 @dataclass(frozen=True)
@@ -43,6 +34,29 @@ class Field:
     minimum: float | None = None
     maximum: float | None = None
     absent_none: bool = False  # a nested mapping that is None when the key is absent
+
+
+# the camera block: its settings are declared once, here, and CameraConfig
+# (paddysim.sensors.camera) reads its defaults from them
+CAMERA = Group("camera", "the transplanter's camera (scenario key camera)", {
+    "width": Setting("int", 640, "image width", "px", minimum=32, maximum=4096),
+    "height": Setting("int", 480, "image height", "px", minimum=32, maximum=4096),
+    "hfov_deg": Setting("float", 62.0, "horizontal field of view", "deg", minimum=10,
+                        maximum=150),
+    "mount_height": Setting("float", 1.3, "above the water", "m", minimum=0.3, maximum=5),
+    "pitch_deg": Setting("float", 12.0, "downwards", "deg", minimum=-30, maximum=80),
+    "rate": Setting("float", 10.0, "frames per second", "Hz", minimum=0.5, maximum=60),
+    "jitter_pitch_deg": Setting("float", 0.0, "sigma of the per-frame pitch jitter", "deg",
+                                minimum=0, maximum=10),
+    "jitter_roll_deg": Setting("float", 0.0, "sigma of the per-frame roll jitter", "deg",
+                               minimum=0, maximum=10),
+})
+
+
+def _field(setting: Setting) -> Field:
+    """A scenario :class:`Field` of a schema :class:`Setting` (numbers)."""
+    return Field(int if setting.kind == "int" else float, setting.default,
+                 minimum=setting.minimum, maximum=setting.maximum)
 
 
 GPS = {"sigma": Field(float, 0.02, minimum=0), "rate": Field(float, 10.0, minimum=0.1),
@@ -90,15 +104,7 @@ SCHEMA = {
     "duration": Field(float, 10.0, minimum=0.1, maximum=3600),
     "time_step": Field(float, 0.02, minimum=0.001, maximum=0.1),
     "tags": Field("strlist", []),
-    "camera": Field({
-        "width": Field(int, 640, minimum=32, maximum=4096),
-        "height": Field(int, 480, minimum=32, maximum=4096),
-        "hfov_deg": Field(float, 62.0, minimum=10, maximum=150),
-        "mount_height": Field(float, 1.3, minimum=0.3, maximum=5),
-        "pitch_deg": Field(float, 12.0, minimum=-30, maximum=80),
-        "rate": Field(float, 10.0, minimum=0.5, maximum=60),
-        "jitter_pitch_deg": Field(float, 0.0, minimum=0, maximum=10),
-        "jitter_roll_deg": Field(float, 0.0, minimum=0, maximum=10)}),
+    "camera": Field({name: _field(s) for name, s in CAMERA.settings.items()}),
     "field": Field({
         "size": Field("vec2", [60.0, 60.0]),
         "turbidity": Field(float, 0.55, minimum=0, maximum=1),
@@ -212,42 +218,13 @@ class _Validator:
 
 
 def _dotted(path: tuple) -> str:
-    out = ""
-    for part in path:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out
-
-
-def _line_map(node: yaml.Node, path: tuple, lines: dict[tuple, int], source: str) -> None:
-    lines[path] = node.start_mark.line + 1
-    if isinstance(node, yaml.MappingNode):
-        seen = set()
-        for key_node, value_node in node.value:
-            key = key_node.value
-            if key in seen:
-                raise InputError(f"{source}, line {key_node.start_mark.line + 1}, field "
-                                 f"{_dotted(path + (key,))}: the key appears twice")
-            seen.add(key)
-            lines[path + (key,)] = key_node.start_mark.line + 1
-            _line_map(value_node, path + (key,), lines, source)
-    elif isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            _line_map(item, path + (i,), lines, source)
+    return dotted_path(path)
 
 
 def parse(text: str, source: str) -> tuple[dict, dict[tuple, int]]:
-    """YAML text → (raw dict, path → line). Syntax errors become InputError."""
-    try:
-        node = yaml.compose(text, Loader=ScenarioLoader)
-        raw = yaml.load(text, Loader=ScenarioLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        line = f", line {mark.line + 1}" if mark is not None else ""
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise InputError(f"{source}{line}: not valid YAML ({problem})") from None
-    lines: dict[tuple, int] = {}
-    if node is not None:
-        _line_map(node, (), lines, source)
+    """YAML text → (raw value, path → line) through :func:`perception.yamlio.parse_yaml`
+    (safe, size- and alias-bounded); every problem is an InputError naming the line."""
+    raw, lines = parse_yaml(text, source)
     return raw if raw is not None else {}, lines
 
 

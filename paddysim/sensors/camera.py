@@ -17,23 +17,27 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from paddysim.scenario.schema import CAMERA
 from paddysim.world.bullet import p, quiet_native_stdout
 from paddysim.world.frustum import Frustum
 
 NEAR, FAR = 0.1, 300.0
+_CAMERA = CAMERA.settings
 
 
 @dataclass
 class CameraConfig:
-    """Mounting and optics. Defaults: a DFK-23U445 with a 4 mm lens on the crossbar."""
+    """Mounting and optics. Defaults: a DFK-23U445 with a 4 mm lens on the crossbar (the
+    scenario schema's camera block, :data:`paddysim.scenario.schema.CAMERA`, declares
+    them; ``mount_forward`` is the machine's, not a scenario setting)."""
 
-    width: int = 640
-    height: int = 480
-    hfov_deg: float = 62.0
-    mount_height: float = 1.3  # m above the water
-    pitch_deg: float = 12.0  # downwards
+    width: int = _CAMERA["width"].default
+    height: int = _CAMERA["height"].default
+    hfov_deg: float = _CAMERA["hfov_deg"].default
+    mount_height: float = _CAMERA["mount_height"].default  # m above the water
+    pitch_deg: float = _CAMERA["pitch_deg"].default  # downwards
     mount_forward: float = 1.72  # m ahead of the rear axle
-    rate: float = 10.0  # Hz
+    rate: float = _CAMERA["rate"].default  # Hz
 
     def intrinsics(self) -> np.ndarray:
         """K (3, 3) for square pixels and a centred principal point."""

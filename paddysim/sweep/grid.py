@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass, field
 from paddysim.util.settings import parse_value
 from perception.errors import InputError
 from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
+from perception.settings import Group, Setting, check_dotted, defaults
 
 MAX_SEEDS = 1_000_000
 
@@ -74,22 +75,64 @@ def parse_settings(items: Sequence[str]) -> dict[str, list]:
 
 
 def check_setting_keys(settings: dict[str, list]) -> None:
-    """InputError naming the first key that the perception config does not have."""
+    """InputError naming the first key that the perception config does not have, or that
+    names a group, or whose values the settings schema refuses (each value is checked)."""
     from paddysim.loop import pipeline
+    from perception.settings import lookup
 
     for key, values in settings.items():
         try:
             pipeline.set_dotted(pipeline.default_config(), key, values[0])
+            node = lookup(pipeline.SCHEMA, key)
         except InputError as err:
             raise InputError(f"--set {key}: {err}") from None
-        if ".options." in f".{key}":
-            continue  # a plug-in's own setting: any key
-        node = pipeline.default_config()
-        for k in key.split("."):
-            node = node[k]
-        if isinstance(node, dict):
+        if isinstance(node, Group):
+            first = next(iter(node.keys()), "x")
             raise InputError(f"--set {key}: names a group of settings; give one setting "
-                             f"such as {key}.{next(iter(node), 'x')}")
+                             f"such as {key}.{first}")
+        if node is None:
+            continue  # a plug-in's own setting: any key (its OPTIONS are checked at build)
+        if settings.get("tracker.kind"):
+            continue  # checked per row, with the ranges of the row's tracker kind
+        for value in values:
+            config = pipeline.default_config()
+            pipeline.set_dotted(config, key, value)
+            check_dotted(pipeline.SCHEMA, config, key, "--set")
+
+
+# the perception settings a sweep run changes, unless --set says otherwise (one thread
+# each: the runs themselves are the parallelism)
+SWEEP = Group("sweep", "the perception defaults of a sweep's runs (unless --set says "
+              "otherwise)", {
+    "detector.threads": Setting("int", 1, "detector threads per run", minimum=1, maximum=256),
+    "encoder.threads": Setting("int", 1, "encoder threads per run", minimum=1, maximum=256),
+})
+SWEEP_DEFAULTS = defaults(SWEEP)
+
+
+def sweep_config(settings: dict, where: str = "--set") -> dict:
+    """The default perception config with the sweep defaults and ``settings`` applied,
+    every value checked against the settings schema (InputError naming ``where`` and the
+    key)."""
+    from paddysim.loop import pipeline
+
+    config = pipeline.default_config()
+    for key, value in {**SWEEP_DEFAULTS, **settings}.items():
+        try:
+            pipeline.set_dotted(config, key, value)
+        except InputError as err:
+            raise InputError(f"{where} {key}: {err}") from None
+    for key in settings:
+        check_dotted(pipeline.SCHEMA, config, key, where)
+    return pipeline.merge_config(config, where=where)
+
+
+def check_rows(settings: dict[str, list], where: str = "--set") -> None:
+    """Every row of the grid checked against the settings schema (the sweep defaults
+    applied), before the first run: InputError naming the key and value of the first bad
+    row."""
+    for combo in combinations(settings):
+        sweep_config(combo, where)
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ from pathlib import Path
 from paddysim.sweep.grid import (
     RunOptionsSpec,
     RunSpec,
+    check_rows,
     check_setting_keys,
     combinations,
     expand,
@@ -62,6 +63,7 @@ def make_plan(scenarios: Sequence[str], out_dir: str | os.PathLike, seeds: str |
     seed_list = parse_seeds(seeds) if seeds is not None else None
     grid = parse_settings(settings)
     check_setting_keys(grid)
+    check_rows(grid)
     loaded = {name: load_scenario(name) for name in scenarios}
     seeds_by = {name: seed_list if seed_list is not None else [sc.seed]
                 for name, sc in loaded.items()}
@@ -117,6 +119,7 @@ def _replay_plan(dirs: Sequence[str], out_dir: str | os.PathLike, settings: Sequ
         if not key.startswith("tracker."):
             raise InputError(f"--set {key}: a replay sweeps tracker settings only "
                              "(tracker.…); the detections are the recorded ones")
+    check_rows(grid)
     options = RunOptionsSpec(frames=int(frames) if frames is not None else None,
                              min_visibility=float(min_visibility), min_height=float(min_height))
     specs: dict[str, RunSpec] = {}
@@ -141,7 +144,7 @@ def check_weights(specs: Sequence[RunSpec]) -> None:
     """InputError when a run would use the YOLO detector and its weights are missing (the
     one failure every such run would share, so it is caught before anything runs)."""
     from paddysim.loop import pipeline
-    from paddysim.sweep.worker import sweep_config
+    from paddysim.sweep.grid import sweep_config
 
     seen: set[str] = set()
     for spec in specs:

@@ -15,7 +15,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from paddysim.sweep.results import setting_columns
-from paddysim.util.fileio import write_text_atomic
+from paddysim.util.fileio import atomic_path, write_text_atomic
+from perception.tables import markdown_table
 
 TABLE_FIGURES = ("mIoU", "AP50", "precision", "recall", "MOTA", "IDF1", "HOTA", "IDSW",
                  "FP", "FN", "e2e_fps")
@@ -76,20 +77,15 @@ def _fmt(mean: float, half: float | None) -> str:
     return f"{mean:.{digits}f}" + (f" ± {half:.{digits}f}" if half is not None else "")
 
 
-def _esc(text: str) -> str:
-    return str(text).replace("|", "\\|").replace("\n", " ")
-
-
 def _table(title: str, rows: Sequence[dict], keys: Sequence[str]) -> list[str]:
     lines = [f"## {title}", ""]
     head = list(keys) or ["group"]
-    lines.append("| " + " | ".join(head + ["runs"] + list(TABLE_FIGURES)) + " |")
-    lines.append("|" + "---|" * (len(head) + 1 + len(TABLE_FIGURES)))
+    body = []
     for values, members in group_rows(rows, keys).items():
         agg = aggregate(members)
-        label = [_esc(v) for v in values] or ["all runs"]
-        cells = [_fmt(m, h) for m, h, _ in agg.values()]
-        lines.append("| " + " | ".join(label + [str(len(members))] + cells) + " |")
+        label = [str(v) for v in values] or ["all runs"]
+        body.append(label + [str(len(members))] + [_fmt(m, h) for m, h, _ in agg.values()])
+    lines.append(markdown_table(head + ["runs"] + list(TABLE_FIGURES), body))
     return lines + [""]
 
 
@@ -126,12 +122,10 @@ def write_summary(out_dir: str | os.PathLike, columns: Sequence[str],
         if plots:
             lines += ["## Plots", ""] + [f"![{p.stem}](plots/{p.name})" for p in plots] + [""]
     if failed:
-        lines += ["## Failed runs", "", "| run_key | " + " | ".join(settings) + " | error |",
-                  "|" + "---|" * (len(settings) + 2)]
-        for r in failed[:MAX_FAILED_LISTED]:
-            lines.append("| " + " | ".join([r.get("run_key", "")]
-                                           + [_esc(r.get(c, "")) for c in settings]
-                                           + [_esc(r.get("error", ""))[:200]]) + " |")
+        lines += ["## Failed runs", "", markdown_table(
+            ["run_key", *settings, "error"],
+            [[str(r.get("run_key", "")), *[str(r.get(c, "")) for c in settings],
+              str(r.get("error", ""))[:200]] for r in failed[:MAX_FAILED_LISTED]])]
         if len(failed) > MAX_FAILED_LISTED:
             lines.append(f"\n… and {len(failed) - MAX_FAILED_LISTED} more (see results.csv)")
         lines.append("")
@@ -174,9 +168,8 @@ def write_plots(plot_dir: Path, ok: Sequence[dict], varying: Sequence[str]) -> l
             ax.legend(fontsize=7)
         fig.tight_layout()
         path = plot_dir / f"{fig_name}.png"
-        tmp = plot_dir / f".{fig_name}.tmp.png"
-        fig.savefig(tmp, dpi=100)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=100)
         plt.close(fig)
-        os.replace(tmp, path)
         paths.append(path)
     return paths

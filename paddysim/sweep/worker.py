@@ -22,7 +22,7 @@ import time
 import traceback
 from pathlib import Path
 
-from paddysim.sweep.grid import RunSpec
+from paddysim.sweep.grid import RunSpec, sweep_config
 
 # one thread per pool in a worker; LP_NUM_THREADS=0: Mesa's llvmpipe (the EGL renderer on
 # a CPU) rasterises in the calling thread instead of one helper thread per core
@@ -31,7 +31,6 @@ THREAD_VARIABLES = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
                     "VECLIB_MAXIMUM_THREADS": "1", "LP_NUM_THREADS": "0"}
 ERROR_CHARS = 600  # the error column holds this much; the full traceback is in error.txt
 _PINNED: list = []
-SWEEP_DEFAULTS = {"detector.threads": 1, "encoder.threads": 1}  # unless --set says otherwise
 
 
 def worker_env(base: dict | None = None) -> dict[str, str]:
@@ -55,16 +54,6 @@ def pin_threads() -> None:
         pass
     if "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
-
-
-def sweep_config(settings: dict) -> dict:
-    """The default perception config with the sweep defaults and ``settings`` applied."""
-    from paddysim.loop import pipeline
-
-    config = pipeline.default_config()
-    for key, value in {**SWEEP_DEFAULTS, **settings}.items():
-        pipeline.set_dotted(config, key, value)
-    return config
 
 
 def base_row(spec: RunSpec) -> dict:
@@ -116,11 +105,11 @@ def run_one(spec: RunSpec | dict) -> dict:
             if spec.replay:
                 from paddysim.loop.replay import replay_run
 
-                return replay_run(spec.replay, where, config, options)
+                return replay_run(spec.replay, where, config, options, overwrite=True)
             scenario = _scenario(spec)
             perception = pipeline.build(config, scenario.seed)
             pin_threads()  # building may have loaded torch
-            return runner.run(scenario, where, options, perception)
+            return runner.run(scenario, where, options, perception, overwrite=True)
 
         if run_dir is None:
             import tempfile

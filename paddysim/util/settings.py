@@ -2,7 +2,9 @@
 
 A value is a YAML scalar — numbers (``30``, ``0.5``, ``1e3``), ``true``/``false``,
 ``null`` — or else a plain string (``python:pkg.mod:make``). Numbers are read as YAML 1.2
-does (``1e3`` is a number, where PyYAML's YAML 1.1 would keep it a string).
+does (``1e3`` is a number, where PyYAML's YAML 1.1 would keep it a string); ``.nan``
+and ``.inf`` are numbers too, which the settings schema then refuses where a finite one
+belongs.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from collections.abc import Iterable
 
 from perception.build import set_dotted
 from perception.errors import InputError
+from perception.settings import Group, check_dotted
 
 # YAML 1.2 core-schema floats that YAML 1.1 (PyYAML) reads as strings: 1e3, -2E-4, .5e1
 _FLOAT_1_2 = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)")
@@ -38,9 +41,13 @@ def parse_assignment(text: str, example: str = "tracker.max_age=15") -> tuple[st
     return key.strip(), value
 
 
-def apply_settings(config: dict, items: Iterable[str], forbidden: Iterable[str] = ()) -> dict:
-    """Apply every ``--set KEY=VALUE`` to ``config`` (keys must exist); returns it."""
+def apply_settings(config: dict, items: Iterable[str], forbidden: Iterable[str] = (),
+                   schema: Group | None = None) -> dict:
+    """Apply every ``--set KEY=VALUE`` to ``config`` (keys must exist); returns it. With
+    ``schema`` (the config's settings schema), each value set is then checked against it
+    (after all are applied, so that ``tracker.kind`` picks the ranges of its variant)."""
     blocked = set(forbidden)
+    keys: list[str] = []
     for item in items:
         key, value = parse_assignment(item)
         if key in blocked:
@@ -49,4 +56,8 @@ def apply_settings(config: dict, items: Iterable[str], forbidden: Iterable[str] 
             set_dotted(config, key, parse_value(value))
         except InputError as err:
             raise InputError(f"--set {key}: {err}") from None
+        keys.append(key)
+    if schema is not None:
+        for key in keys:
+            check_dotted(schema, config, key, "--set")
     return config

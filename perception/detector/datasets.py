@@ -14,18 +14,20 @@ Boxes come out as float32 ``(N, 5)`` rows ``class, x1, y1, x2, y2`` in original 
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
-import yaml
 
 from perception.errors import InputError
+from perception.yamlio import read_text_checked, read_yaml
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp")
 VOC_DIRS = ("voc", "Annotations")
+LABEL_MAX_BYTES = 4 << 20  # 4 MiB: one image's label file
 
 
 @dataclass(frozen=True)
@@ -51,27 +53,54 @@ def _norm_name(name: str) -> str:
     return name.strip().lower().replace(" ", "_").replace("-", "_")
 
 
+def _names(meta_path: Path, meta: dict) -> list[str]:
+    names = meta.get("names")
+    if isinstance(names, dict):  # {0: person, 1: water_buffalo}
+        keys = list(names)
+        if not all(isinstance(k, int) and not isinstance(k, bool) for k in keys) or \
+                sorted(keys) != list(range(len(keys))):
+            raise InputError(f"{meta_path}: field 'names' as a mapping must number its classes "
+                             f"0, 1, ... {len(keys) - 1}, got keys {keys!r:.80}.")
+        names = [names[k] for k in range(len(keys))]
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) and n.strip()
+                                                           for n in names):
+        raise InputError(f"{meta_path}: field 'names' must be a list of class names, e.g. "
+                         "[person, water_buffalo].")
+    if len({_norm_name(n) for n in names}) != len(names):
+        raise InputError(f"{meta_path}: field 'names' is {names!r:.80}; each class must be "
+                         "named once.")
+    nc = meta.get("nc", len(names))
+    if nc != len(names) or isinstance(nc, bool):
+        raise InputError(f"{meta_path}: field 'nc' is {nc!r:.40} but 'names' lists "
+                         f"{len(names)} classes.")
+    return names
+
+
 def read_dataset(root: str | Path) -> DatasetSpec:
-    """Read ``root/dataset.yaml`` and pair every image with its label file."""
+    """Read ``root/dataset.yaml`` (through :func:`perception.yamlio.read_yaml`: UTF-8, at
+    most 1 MiB, no alias bombs) and pair every image with its label file.
+
+    ``names`` is a list of class names (or a mapping 0, 1, ... → name), optional ``nc`` must
+    count them, ``split`` is the training fraction in (0, 1) (default 0.65) and ``seed`` an
+    integer >= 0 (default 0); other keys (how the data was made) are kept out of the way.
+    """
     root = Path(root)
     meta_path = root / "dataset.yaml"
     if not meta_path.is_file():
         raise InputError(f"{meta_path}: dataset description not found (expected keys 'names', optional 'split', 'seed').")
-    try:
-        meta = yaml.safe_load(meta_path.read_text()) or {}
-    except yaml.YAMLError as err:
-        raise InputError(f"{meta_path}: not valid YAML ({str(err).splitlines()[0]}).") from None
-    names = meta.get("names") if isinstance(meta, dict) else None
-    if isinstance(names, dict):  # {0: person, 1: water_buffalo}
-        names = [names[k] for k in sorted(names)]
-    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
-        raise InputError(f"{meta_path}: field 'names' must be a list of class names, e.g. [person, water_buffalo].")
+    meta, _ = read_yaml(meta_path, "dataset description")
+    if meta is None:
+        meta = {}
+    if not isinstance(meta, dict):
+        raise InputError(f"{meta_path}: a dataset description is a mapping of keys (names, "
+                         f"split, seed), not a {type(meta).__name__}.")
+    names = _names(meta_path, meta)
     split = meta.get("split", 0.65)
-    if not isinstance(split, int | float) or not 0.0 < float(split) < 1.0:
-        raise InputError(f"{meta_path}: field 'split' must be the training fraction in (0, 1), got {split!r}.")
+    if isinstance(split, bool) or not isinstance(split, int | float) or not 0.0 < float(split) < 1.0:
+        raise InputError(f"{meta_path}: field 'split' must be the training fraction in (0, 1), got {split!r:.40}.")
     seed = meta.get("seed", 0)
-    if not isinstance(seed, int):
-        raise InputError(f"{meta_path}: field 'seed' must be an integer, got {seed!r}.")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"{meta_path}: field 'seed' must be an integer >= 0, got {seed!r:.40}.")
     image_dir = root / "images"
     images = sorted(p for p in image_dir.glob("*") if p.suffix.lower() in IMAGE_SUFFIXES) if image_dir.is_dir() else []
     if not images:
@@ -110,41 +139,76 @@ def read_datasets(roots: str | Path | list[str | Path] | tuple[str | Path, ...])
 
 
 def read_yolo_labels(path: Path, width: int, height: int, num_classes: int) -> np.ndarray:
-    """YOLO txt → ``(N, 5)`` ``class, x1, y1, x2, y2`` in pixels of a ``width × height`` image."""
+    """YOLO txt → ``(N, 5)`` ``class, x1, y1, x2, y2`` in pixels of a ``width × height`` image.
+
+    Each line is ``class cx cy w h``: an integer class in ``0 .. num_classes - 1`` and four
+    finite numbers normalised to ``[0, 1]``; anything else (more fields, too, as segment or
+    keypoint labels have) is an InputError naming the file and line.
+    """
     rows = []
-    for lineno, line in enumerate(path.read_text().splitlines(), 1):
+    text = read_text_checked(path, "YOLO label", LABEL_MAX_BYTES)
+    for lineno, line in enumerate(text.splitlines(), 1):
         if not line.strip():
             continue
         parts = line.split()
+        if len(parts) != 5:
+            raise InputError(f"{path}: line {lineno} should be 'class cx cy w h' (5 fields), "
+                             f"got {len(parts)}: {line[:80]!r}.")
         try:
             cls, cx, cy, w, h = int(parts[0]), *map(float, parts[1:5])
-        except (ValueError, IndexError):
-            raise InputError(f"{path}: line {lineno} should be 'class cx cy w h', got {line!r}.") from None
+        except ValueError:
+            raise InputError(f"{path}: line {lineno} should be 'class cx cy w h', got {line[:80]!r}.") from None
         if not 0 <= cls < num_classes:
             raise InputError(f"{path}: line {lineno}: class {cls} is outside 0..{num_classes - 1}.")
+        for field, value in (("cx", cx), ("cy", cy), ("w", w), ("h", h)):
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                raise InputError(f"{path}: line {lineno}: field '{field}' is {value!r}; YOLO "
+                                 "labels are normalised to the image, 0 to 1.")
         rows.append([cls, (cx - w / 2) * width, (cy - h / 2) * height, (cx + w / 2) * width, (cy + h / 2) * height])
     return np.array(rows, dtype=np.float32).reshape(-1, 5)
 
 
 def read_voc_labels(path: Path, names: tuple[str, ...]) -> np.ndarray:
-    """Pascal VOC XML → ``(N, 5)`` ``class, x1, y1, x2, y2`` in pixels (unknown names skipped)."""
+    """Pascal VOC XML → ``(N, 5)`` ``class, x1, y1, x2, y2`` in pixels.
+
+    Objects whose name is not among ``names`` are skipped (VOC files may label more
+    classes); an object of a known class needs a ``bndbox`` of finite ``xmin <= xmax`` and
+    ``ymin <= ymax`` (pixels), else InputError naming the file and the object.
+    """
+    data = _read_bytes(path, "VOC label", LABEL_MAX_BYTES)
     try:
-        tree = ET.parse(path)
+        root = ET.fromstring(data)
     except ET.ParseError as err:
         raise InputError(f"{path}: not valid XML ({err}).") from None
     index = {_norm_name(n): i for i, n in enumerate(names)}
     rows = []
-    for obj in tree.getroot().iter("object"):
+    for k, obj in enumerate(root.iter("object"), 1):
         name = _norm_name(obj.findtext("name", ""))
-        box = obj.find("bndbox")
-        if name not in index or box is None:
+        if name not in index:
             continue
+        box = obj.find("bndbox")
+        if box is None:
+            raise InputError(f"{path}: object {k} ({name!r}) has no bndbox.")
         try:
-            coords = [float(box.findtext(k, "")) for k in ("xmin", "ymin", "xmax", "ymax")]
+            coords = [float(box.findtext(key, "")) for key in ("xmin", "ymin", "xmax", "ymax")]
         except ValueError:
-            raise InputError(f"{path}: object {name!r} has a bndbox without numeric xmin/ymin/xmax/ymax.") from None
+            raise InputError(f"{path}: object {k} ({name!r}) has a bndbox without numeric xmin/ymin/xmax/ymax.") from None
+        if not all(math.isfinite(c) for c in coords) or coords[2] < coords[0] or \
+                coords[3] < coords[1]:
+            raise InputError(f"{path}: object {k} ({name!r}): bndbox {coords}; expected finite "
+                             "pixels with xmin <= xmax and ymin <= ymax.")
         rows.append([index[name], *coords])
     return np.array(rows, dtype=np.float32).reshape(-1, 5)
+
+
+def _read_bytes(path: Path, what: str, limit: int) -> bytes:
+    try:
+        size = path.stat().st_size
+        if size > limit:
+            raise InputError(f"{path}: {size} bytes; a {what} file may hold at most {limit}.")
+        return path.read_bytes()
+    except OSError as err:
+        raise InputError(f"{path}: cannot read this {what} file ({err.strerror}).") from None
 
 
 def load_sample(sample: Sample, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
@@ -208,8 +272,8 @@ def image_size(path: Path) -> tuple[int, int]:
     try:
         with Image.open(path) as im:
             return im.size
-    except OSError:
-        raise InputError(f"{path}: could not be read as an image.") from None
+    except (OSError, ValueError, Image.DecompressionBombError) as err:
+        raise InputError(f"{path}: could not be read as an image ({err}).") from None
 
 
 def letterboxed_sizes(samples: list[Sample], names: tuple[str, ...], size: int) -> np.ndarray:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from perception.detector.input_size import parse_input_size, size_text
 from perception.detector.model import YOLOv3
 from perception.detector.weights import load_weights
 from perception.errors import InputError
+from perception.fileio import atomic_path
 
 
 class _Decoded(nn.Module):
@@ -50,10 +50,8 @@ def export_onnx(weights: str | os.PathLike, out: str | os.PathLike,
     width, height = parse_input_size(img_size if img_size is not None else model.input_wh)
     wrapper = _Decoded(model.eval()).eval()
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".onnx", dir=out.parent)
-    os.close(fd)
-    try:
+    with atomic_path(out) as tmp_path:
+        tmp = str(tmp_path)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             torch.onnx.export(
@@ -69,8 +67,4 @@ def export_onnx(weights: str | os.PathLike, out: str | os.PathLike,
             entry = proto.metadata_props.add()
             entry.key, entry.value = key, value
         onnx.save(proto, tmp)
-        os.replace(tmp, out)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return out

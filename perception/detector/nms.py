@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from perception.boxes import iou_xyxy
 from perception.errors import InputError
 
 # The IoU above which the closed loop and `perception evaluate` merge an NMS cluster
@@ -24,22 +25,12 @@ def check_box_merge(value: object, where: str = "box_merge") -> float:
     return float(value)
 
 
-def box_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU between ``(N, 4)`` and ``(M, 4)`` boxes ``x1, y1, x2, y2`` → ``(N, M)``."""
-    lt = np.maximum(a[:, None, :2], b[None, :, :2])
-    rb = np.minimum(a[:, None, 2:], b[None, :, 2:])
-    inter = np.clip(rb - lt, 0, None).prod(-1)
-    area_a = np.clip(a[:, 2:] - a[:, :2], 0, None).prod(-1)
-    area_b = np.clip(b[:, 2:] - b[:, :2], 0, None).prod(-1)
-    return inter / np.maximum(area_a[:, None] + area_b[None, :] - inter, 1e-9)
-
-
 def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float) -> np.ndarray:
-    """Greedy single-class NMS; returns kept indices, highest score first."""
+    """Greedy single-class NMS over ``(N, 4)`` x1, y1, x2, y2 boxes and ``(N,)`` scores;
+    returns kept indices, highest score first. IoU is :func:`perception.boxes.iou_xyxy`
+    (a degenerate box suppresses nothing and is suppressed by nothing)."""
     order = np.argsort(-scores, kind="stable")
     boxes = boxes[order]
-    x1, y1, x2, y2 = boxes.T
-    areas = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
     keep: list[int] = []
     alive = np.ones(len(order), dtype=bool)
     for i in range(len(order)):
@@ -49,10 +40,7 @@ def nms(boxes: np.ndarray, scores: np.ndarray, iou_threshold: float) -> np.ndarr
         rest = np.nonzero(alive[i + 1 :])[0] + i + 1
         if len(rest) == 0:
             break
-        w = np.clip(np.minimum(x2[i], x2[rest]) - np.maximum(x1[i], x1[rest]), 0, None)
-        h = np.clip(np.minimum(y2[i], y2[rest]) - np.maximum(y1[i], y1[rest]), 0, None)
-        inter = w * h
-        iou = inter / np.maximum(areas[i] + areas[rest] - inter, 1e-9)
+        iou = iou_xyxy(boxes[i:i + 1], boxes[rest])[0]
         alive[rest[iou > iou_threshold]] = False
     return order[np.array(keep, dtype=np.int64)]
 
@@ -82,7 +70,7 @@ def merge_clusters(boxes: np.ndarray, scores: np.ndarray, classes: np.ndarray,
     if len(kept) == 0:
         return np.zeros((0, 4), dtype=np.float64)
     boxes = boxes.astype(np.float64)
-    iou = box_iou(boxes[kept], boxes)
+    iou = iou_xyxy(boxes[kept], boxes)
     member = (iou > merge_iou) & (classes[kept][:, None] == classes[None, :])
     member[np.arange(len(kept)), kept] = True  # a degenerate box still keeps itself
     weight = member * (scores.astype(np.float64) ** 2)[None, :]

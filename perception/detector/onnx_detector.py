@@ -62,7 +62,12 @@ class OnnxDetector:
         self.input_size, self.input_height = _input_size(shape, meta, self)
         self._input = inputs[0].name
         self._output = outputs[0].name
-        probe = self._run(np.zeros((1, 3, self.input_height, self.input_size), np.float32))
+        try:
+            probe = self._run(np.zeros((1, 3, self.input_height, self.input_size), np.float32))
+        except Exception as err:  # noqa: BLE001 - onnxruntime raises its own types
+            first = str(err).strip().splitlines()[0][:200] if str(err).strip() else \
+                type(err).__name__
+            self._refuse(f"it fails on one blank image ({first})")
         if probe.ndim != 3 or probe.shape[0] != 1 or probe.shape[2] < 6:
             self._refuse(f"its output {self._output!r} has shape {list(probe.shape)} for one "
                          "image; expected (1, N, 5 + C) with C >= 1")

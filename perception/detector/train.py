@@ -43,6 +43,7 @@ from perception.detector.weights import (
 )
 from perception.detector.widen import is_wider, widen_into
 from perception.errors import InputError
+from perception.fileio import write_text_atomic
 
 
 def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str | None, seed: int,
@@ -50,8 +51,8 @@ def _choose_anchors(model_cfg, train_samples, names, size: int, mode: str | None
     """``(S, 3, 2)`` anchors px at ``size``: k-means over the training labels, the config's,
     or those of ``source`` (the ``--init`` model, kept in pixels at any input size: its box
     offsets were learned against them; the default when it has as many scales).
-    ``init-scaled`` rescales the source's by the width ratio (the behaviour before
-    2026-12-17, which the 4:3 stage of ``make models`` was trained with)."""
+    ``init-scaled`` rescales the source's by the width ratio (the 4:3 stage of ``make
+    models`` was trained with it)."""
     k = 3 * model_cfg.num_scales
     fits = source is not None and source.anchors.shape[0] == model_cfg.num_scales
     scaled = mode == "init-scaled"
@@ -410,7 +411,5 @@ def _write_summary(paths: dict, rec: dict, config_name: str, size: tuple[int, in
         "stopped_early": bool(rec["stopped"]), "resumed_from": resumed_from, "final_lr": rec["lr"],
         "paths": {k: str(v) for k, v in paths.items()},
     }
-    tmp = paths["summary"].with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(summary, indent=2))
-    tmp.replace(paths["summary"])
+    write_text_atomic(paths["summary"], json.dumps(summary, indent=2))
     return summary

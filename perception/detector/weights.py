@@ -71,6 +71,9 @@ def read_weights_file(path: str | os.PathLike) -> dict:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:  # truncated zip, foreign pickle, not a torch file at all ...
         reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        if "weights only load failed" in reason.lower():  # torch's advice would disable safety
+            reason = "it holds objects other than plain tensors, lists and dicts; refused, " \
+                     "nothing in it was run"
         raise InputError(
             f"{path}: could not read this as a detector weights file; it may be truncated or "
             f"not a torch file ({reason[:200]})."
@@ -88,6 +91,23 @@ def read_weights_file(path: str | os.PathLike) -> dict:
             raise InputError(f"{path}: field {key!r} is missing or not a {kind.__name__}.")
     if "input_height" in data and not isinstance(data["input_height"], int):
         raise InputError(f"{path}: field 'input_height' is not an int.")
+    for key in ("input_size", "input_height"):
+        side = data.get(key, 32)
+        if isinstance(side, bool) or not 32 <= side <= 8192 or side % 32:
+            raise InputError(f"{path}: field {key!r} is {side!r}; expected a multiple of 32 "
+                             "from 32 to 8192 px.")
+    if not all(isinstance(n, str) for n in data["class_names"]):
+        raise InputError(f"{path}: field 'class_names' must list strings.")
+    anchors = data["anchors"]
+    if not anchors.is_floating_point() or anchors.ndim != 3 or anchors.shape[1:] != (3, 2) \
+            or not bool(torch.isfinite(anchors).all()) or not bool((anchors > 0).all()):
+        raise InputError(f"{path}: field 'anchors' is a {anchors.dtype} tensor of shape "
+                         f"{tuple(anchors.shape)}; expected positive finite floats (S, 3, 2).")
+    bad = [k for k, v in data["state_dict"].items()
+           if not isinstance(k, str) or not isinstance(v, torch.Tensor)]
+    if bad:
+        raise InputError(f"{path}: field 'state_dict' entry {bad[0]!r:.60} is not a named "
+                         "tensor.")
     if data.get("version") != VERSION:
         raise InputError(f"{path}: field 'version' is {data.get('version')!r}; this code reads {VERSION}.")
     return data

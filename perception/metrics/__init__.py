@@ -6,11 +6,11 @@ or rows end to end, with don't-care ground truth and per-class / per-distance br
 Nothing here imports the simulator.
 """
 
+from perception.boxes import iou_xywh as box_iou_xywh
 from perception.metrics.clear import CLEAR
 from perception.metrics.detection import average_precision, match_detections, summarise
 from perception.metrics.hota import HOTA
 from perception.metrics.identity import Identity
-from perception.metrics.iou import box_iou_xywh
 from perception.metrics.score import evaluate_sequence, score_arrays, score_files
 from perception.metrics.sequence import Sequence, build_sequence, dont_care_keep
 from perception.mot_io import MotRows, read_dets, read_gt, read_mot, read_tracks

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from perception.metrics.iou import box_iou_xywh
+from perception.boxes import iou_xywh
 from perception.metrics.sequence import frame_pairs
 
 CLASS_NAMES: dict[int, str] = {1: "person", 2: "water_buffalo"}
@@ -54,7 +54,7 @@ def attribute_by_overlap(
     keys, group = np.unique(np.asarray(hyp_groups), return_inverse=True)
     score = np.zeros((len(keys), len(class_ids)))
     for g, h in frame_pairs(gt_frames, hyp_frames):
-        iou = box_iou_xywh(gt_boxes[g], hyp_boxes[h])
+        iou = iou_xywh(gt_boxes[g], hyp_boxes[h])
         for c, cid in enumerate(class_ids):
             of_class = gt_classes[g] == cid
             if of_class.any():

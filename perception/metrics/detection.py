@@ -20,9 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
-from perception.metrics.iou import box_iou_xywh
+from perception.boxes import iou_xywh
+from perception.metrics.matching import match_boxes
 from perception.metrics.sequence import frame_pairs
 
 _EPS = np.finfo(float).eps
@@ -77,16 +77,14 @@ def match_detections(
     gt_hit, det_hit, voc_tp = np.zeros(n_gt, bool), np.zeros(n_det, bool), np.zeros(n_det, bool)
     voc_gt = np.full(n_det, -1, dtype=np.int64)
     for g, d in frame_pairs(gt_frames, det_frames):
-        iou = box_iou_xywh(gt_boxes[g], det_boxes[d])
-        rows, cols = linear_sum_assignment(-iou)
+        iou = iou_xywh(gt_boxes[g], det_boxes[d])
+        rows, cols = match_boxes(iou, None)
         strict[g[rows]] = iou[rows, cols]
 
-        gated = np.where(iou >= threshold - _EPS, iou, 0.0)
-        rows, cols = linear_sum_assignment(-gated)
-        ok = gated[rows, cols] > _EPS
-        gt_hit[g[rows[ok]]] = True
-        hit_iou[g[rows[ok]]] = iou[rows[ok], cols[ok]]
-        det_hit[d[cols[ok]]] = True
+        rows, cols = match_boxes(iou, threshold - _EPS, gate="before")
+        gt_hit[g[rows]] = True
+        hit_iou[g[rows]] = iou[rows, cols]
+        det_hit[d[cols]] = True
 
         taken = np.zeros(len(g), bool)
         best = np.argmax(iou, axis=0)

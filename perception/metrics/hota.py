@@ -64,6 +64,8 @@ class HOTA:
             m_gt.append(gt_t[rows])
             m_tr.append(tr_t[cols])
             m_sim.append(sim[rows, cols])
+        if not m_gt:  # no frame holds both: every GT box a miss, every track box a FP
+            m_gt, m_tr, m_sim = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)], [np.zeros(0)]
         m_gt, m_tr, m_sim = np.concatenate(m_gt), np.concatenate(m_tr), np.concatenate(m_sim)
 
         hit = m_sim[None, :] >= ALPHAS[:, None] - _EPS  # (A, P) match counts as TP at alpha

@@ -24,6 +24,7 @@ import numpy as np
 from perception.errors import InputError
 from perception.metrics.classes import CLASS_NAMES, UNASSIGNED, attribute_by_overlap, has_classes
 from perception.metrics.clear import CLEAR
+from perception.metrics.combine import sequence_counts
 from perception.metrics.detection import match_detections, per_distance, summarise
 from perception.metrics.hota import HOTA
 from perception.metrics.identity import Identity
@@ -35,13 +36,15 @@ MIN_VISIBILITY = 0.25  # GT visible below this fraction is don't-care (the defau
 MIN_HEIGHT = 10.0  # px: GT lower than this is don't-care (the default)
 
 
-def evaluate_sequence(seq: Sequence) -> dict[str, float | int]:
+def evaluate_sequence(seq: Sequence, counts: bool = False) -> dict:
     """CLEAR, Identity and HOTA of one sequence, as one flat dict of plain numbers.
 
     Keys: ``MOTA, MOTP, IDF1, HOTA, DetA, AssA, IDSW, Frag, FP, FN, MT, ML`` (the report's),
     and ``PT, CLR_TP, MODA, IDP, IDR, IDTP, IDFP, IDFN, LocA, DetRe, DetPr, AssRe, AssPr,
     num_frames, num_gt_ids, num_tracker_ids, num_gt_dets, num_tracker_dets``. HOTA-family
-    values are means over the 19 alphas, as TrackEval summarises them.
+    values are means over the 19 alphas, as TrackEval summarises them. With ``counts``,
+    also ``counts``: what the sequence adds to a TrackEval-style combination over
+    sequences (:func:`perception.metrics.combine.sequence_counts`).
     """
     clear = CLEAR().eval_sequence(seq)
     ident = Identity().eval_sequence(seq)
@@ -66,6 +69,8 @@ def evaluate_sequence(seq: Sequence) -> dict[str, float | int]:
     out.update(num_frames=seq.num_frames, num_gt_ids=seq.num_gt_ids,
                num_tracker_ids=seq.num_tracker_ids, num_gt_dets=seq.num_gt_dets,
                num_tracker_dets=seq.num_tracker_dets)
+    if counts:
+        out["counts"] = sequence_counts(clear, ident, hota)
     return out
 
 
@@ -91,15 +96,16 @@ def _hyp_classes(gt: MotRows, gt_cls: np.ndarray, hyp: MotRows, groups: np.ndarr
 
 def score_tracking(gt: MotRows, gt_cls: np.ndarray, care: np.ndarray, tracks: MotRows,
                    num_frames: int) -> dict:
-    """Tracking scores overall (:func:`evaluate_sequence` keys) plus ``per_class``."""
+    """Tracking scores overall (:func:`evaluate_sequence` keys, ``counts`` included) plus
+    ``per_class``."""
     trk = tracks.select(dont_care_keep(gt.frame, gt.box, care, tracks.frame, tracks.box))
     counted, cls = gt.select(care), gt_cls[care]
 
-    def evaluate(g: MotRows, t: MotRows) -> dict:
+    def evaluate(g: MotRows, t: MotRows, counts: bool = False) -> dict:
         return evaluate_sequence(build_sequence(g.frame, g.id, g.box, t.frame, t.id, t.box,
-                                                num_frames=num_frames))
+                                                num_frames=num_frames), counts)
 
-    out = evaluate(counted, trk)
+    out = evaluate(counted, trk, counts=True)
     trk_cls, source = _hyp_classes(counted, cls, trk, trk.id)
     out["per_class"] = {
         name: evaluate(counted.select(cls == cid),
@@ -171,6 +177,17 @@ def score_arrays(
     if det_rows is not None:
         result["detection"] = score_detection(gt_rows, gt_cls, care, det_rows, distances)
     return result
+
+
+def frames_apart(gt: MotRows, hyp: MotRows) -> str | None:
+    """A one-line note when ``gt`` and ``hyp`` (both non-empty) share no frame: such files
+    score as all misses and all false positives (as TrackEval scores them), which is
+    usually a mistake in the input; None when they overlap or one is empty."""
+    if not len(gt) or not len(hyp) or np.intersect1d(gt.frame, hyp.frame).size:
+        return None
+    return (f"{hyp.source} holds frames {hyp.frame.min()}-{hyp.frame.max()} and {gt.source} "
+            f"frames {gt.frame.min()}-{gt.frame.max()}: no frame in common, so every "
+            "ground-truth box counts as missed and every hypothesis box as a false positive.")
 
 
 def score_files(

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from perception.boxes import iou_xywh
 from perception.errors import InputError
-from perception.metrics.iou import box_iou_xywh
 
 _EPS = np.finfo(float).eps
 
@@ -88,7 +88,7 @@ def dont_care_keep(
         g, h = gt_rows[t], hyp_rows[t]
         if len(h) == 0:
             continue
-        scores = box_iou_xywh(gt_boxes[g], hyp_boxes[h])
+        scores = iou_xywh(gt_boxes[g], hyp_boxes[h])
         scores[scores < threshold - _EPS] = 0.0
         rows, cols = linear_sum_assignment(-scores)
         ok = scores[rows, cols] > _EPS
@@ -195,5 +195,5 @@ def build_sequence(
     tr_per_frame, tr_values = _relabel(np.asarray(tracker_ids, dtype=np.int64), tr_rows, "tracker")
     gt_b = [gt_boxes[r] for r in gt_rows]
     tr_b = [tracker_boxes[r] for r in tr_rows]
-    sims = [box_iou_xywh(g, h) for g, h in zip(gt_b, tr_b, strict=True)]
+    sims = [iou_xywh(g, h) for g, h in zip(gt_b, tr_b, strict=True)]
     return Sequence(gt_per_frame, gt_b, tr_per_frame, tr_b, sims, gt_values, tr_values)

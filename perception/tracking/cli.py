@@ -7,24 +7,23 @@ import json
 from pathlib import Path
 
 from perception.errors import InputError
-from perception.tracking.config import TrackerConfig
-
-_D = TrackerConfig()
+from perception.settings.groups import TRACKER
 
 
 def _budget(text: str) -> int | None:
-    if text.lower() in ("none", "0"):
+    if text.lower() in ("none", "null", "0"):
         return None
     return int(text)
 
 
-# (TrackerConfig field, flag type, help): one flag each, defaults from TrackerConfig
+# (TrackerConfig field, flag type, help): one flag each; defaults from the settings schema
+# (the closed loop's), or from --preset
 _TRACK_FLAGS = (
     ("min_confidence", float, None),
     ("max_cosine_distance", float, None),
-    ("nn_budget", _budget,
-     "gallery size per track; 'none' (default, as deep_sort_app.py) = unbounded"),
-    ("max_age", int, "misses before deletion (default 30, the paper's A_max)"),
+    ("nn_budget", _budget, "gallery size per track; 'none' = unbounded (the reference "
+     "preset's)"),
+    ("max_age", int, "misses before deletion (the paper's A_max)"),
     ("n_init", int, None),
     ("max_iou_distance", float, None),
     ("nms_max_overlap", float, None),
@@ -33,20 +32,30 @@ _TRACK_FLAGS = (
 )
 
 
+def _help(name: str, text: str | None) -> str:
+    s = TRACKER.settings[name]
+    default = 0.0 if name == "lambda_motion" else s.default
+    return f"{text or s.doc} (default {default}; {s.range_text()})"
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add this package's sub-commands to ``perception``."""
     p = subparsers.add_parser(
         "track",
         help="deep SORT on a MOTChallenge detection file",
-        description="deep SORT (reference defaults, deep_sort_app.py) on a detection file: "
-        "comma text or .npy, rows frame,id,x,y,w,h,conf,x,y,z[,features...]. Writes "
-        "frame,id,x,y,w,h,1,-1,-1,-1 (two decimals).",
+        description="deep SORT on a detection file: comma text or .npy, rows "
+        "frame,id,x,y,w,h,conf,x,y,z[,features...]. Writes frame,id,x,y,w,h,1,-1,-1,-1 (two "
+        "decimals). Defaults: the settings schema's tracker group, as the closed loop "
+        "(`paddysim settings tracker`); --preset reference gives deep_sort_app.py's.",
     )
     p.add_argument("--dets", required=True, help="detection file (.txt/.csv or .npy)")
     p.add_argument("--out", required=True, help="hypotheses file to write")
     for name, kind, help_text in _TRACK_FLAGS:
-        p.add_argument("--" + name.replace("_", "-"), type=kind, default=getattr(_D, name),
-                       help=help_text)
+        p.add_argument("--" + name.replace("_", "-"), type=kind, default=argparse.SUPPRESS,
+                       help=_help(name, help_text))
+    p.add_argument("--preset", default=None, metavar="|".join(TRACKER.presets),
+                   help="start from a named set of tracker values: reference = "
+                        "deep_sort_app.py's (min_confidence 0.8, nn_budget none)")
     p.add_argument("--tracker", default="deepsort",
                    help="variant: deepsort (default, the reference), sort, bytetrack, strongsort")
     p.add_argument("--ego-motion", default=None, metavar="FILE",
@@ -79,31 +88,42 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.set_defaults(func=_train_encoder)
 
 
+def _tracker_values(args: argparse.Namespace) -> dict:
+    """The tracker values of the flags: the schema's defaults, then ``--preset``, then the
+    flags given; each checked against the schema, naming its flag."""
+    values = {name: TRACKER.settings[name].default for name, _, _ in _TRACK_FLAGS}
+    values["lambda_motion"] = 0.0
+    if args.preset:
+        values.update(TRACKER.preset(args.preset))
+    kind = args.tracker if args.tracker in TRACKER.kinds else None
+    for name, _, _ in _TRACK_FLAGS:
+        if name in vars(args):
+            flag = "--" + name.replace("_", "-")
+            values[name] = TRACKER.setting_for(name, kind).validate(
+                getattr(args, name), flag, "perception track")
+    return values
+
+
 def _track(args: argparse.Namespace) -> int:
+    from perception.tracking.config import TrackerConfig
     from perception.tracking.mot_app import track_file
+    from perception.tracking.registry import BUILTIN_TRACKERS
 
-    try:
-        config = TrackerConfig(**{name: getattr(args, name) for name, _, _ in _TRACK_FLAGS})
-    except ValueError as err:
-        raise InputError(f"bad tracker option: {err}.") from None
+    if args.tracker not in BUILTIN_TRACKERS:
+        raise InputError(f"--tracker {args.tracker!r}: expected one of "
+                         f"{', '.join(BUILTIN_TRACKERS)}.")
+    values = _tracker_values(args)
     tracker = None
-    if args.tracker != "deepsort":
-        from dataclasses import asdict
+    if args.tracker == "deepsort":
+        config = TrackerConfig(**values)
+    else:
+        from perception.tracking.registry import build_variant
 
-        from perception.tracking.registry import BUILTIN_TRACKERS, build_variant
-
-        if args.tracker not in BUILTIN_TRACKERS:
-            raise InputError(
-                f"--tracker {args.tracker!r}: expected one of deepsort, sort, bytetrack, "
-                "strongsort."
-            )
-        params = {k: v for k, v in asdict(config).items() if k not in ("camera", "lambda_motion")}
-        if args.lambda_motion != _D.lambda_motion:
+        config = None
+        params = {k: v for k, v in values.items() if k != "lambda_motion"}
+        if "lambda_motion" in vars(args):
             params["lambda_motion"] = args.lambda_motion
-        try:
-            tracker = build_variant(args.tracker, params)
-        except (ValueError, InputError) as err:
-            raise InputError(f"bad tracker option: {err}.") from None
+        tracker = build_variant(args.tracker, params)
     transforms = None
     if args.ego_motion:
         from perception.tracking.ego_motion import read_transforms

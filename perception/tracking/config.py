@@ -1,15 +1,18 @@
-"""Tracker parameters; the defaults are the reference application's (deep_sort_app.py).
+"""Tracker parameters; the defaults and ranges are the settings schema's
+(:data:`perception.settings.groups.TRACKER`): the closed loop's values, ``min_confidence``
+0.3 and ``nn_budget`` 100. The reference application's (deep_sort_app.py: 0.8, unbounded)
+are :meth:`TrackerConfig.reference` (the schema's ``reference`` preset).
 
-Choices where the reference is ambiguous (documented in docs and the CLI help):
 ``max_age`` = 30 as in the deep SORT paper (A_max = 30; the reference code's Tracker
-default moved to 70 later) and ``nn_budget`` = None (deep_sort_app.py's default; its
-README's example command passes 100).
+default moved to 70 later).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import ClassVar
 
+from perception.settings.groups import TRACKER, check_tracker_fields, tracker_default
 from perception.tracking.ground_projection import CameraModel
 
 _BLAS_PINNED: list[object] = []
@@ -25,23 +28,14 @@ def pin_blas(threads: int | None) -> None:
     _BLAS_PINNED.append(threadpool_limits(limits=threads, user_api="blas"))
 
 
-def check_at_least(name: str, value: float | None, low: float, none_ok: bool = False) -> None:
-    """``ValueError`` unless ``value >= low`` (or ``None`` where ``none_ok``)."""
-    if value is None and none_ok:
-        return
-    if value is None or value < low:
-        raise ValueError(f"{name} must be >= {low:g}{' or None' if none_ok else ''}, got {value}")
-
-
-def check_unit(name: str, value: float) -> None:
-    """``ValueError`` unless ``0 <= value <= 1``."""
-    if not 0.0 <= value <= 1.0:
-        raise ValueError(f"{name} must be in [0, 1], got {value}")
+def _default(name: str):
+    return field(default=tracker_default(name))
 
 
 @dataclass
 class TrackerConfig:
-    """Parameters of :class:`perception.tracking.Tracker`.
+    """Parameters of :class:`perception.tracking.Tracker` (defaults and ranges: the
+    schema's ``tracker`` group; a value out of range is an InputError naming the field).
 
     Attributes:
         min_confidence: detections scoring below are dropped (pre-processing).
@@ -59,20 +53,25 @@ class TrackerConfig:
             (process-wide; small matrices lose badly to thread contention); None = leave.
     """
 
-    min_confidence: float = 0.8
-    nms_max_overlap: float = 1.0
-    min_detection_height: float = 0.0
-    max_cosine_distance: float = 0.2
-    nn_budget: int | None = None
-    max_age: int = 30
-    n_init: int = 3
-    max_iou_distance: float = 0.7
+    min_confidence: float = _default("min_confidence")
+    nms_max_overlap: float = _default("nms_max_overlap")
+    min_detection_height: float = _default("min_detection_height")
+    max_cosine_distance: float = _default("max_cosine_distance")
+    nn_budget: int | None = _default("nn_budget")
+    max_age: int = _default("max_age")
+    n_init: int = _default("n_init")
+    max_iou_distance: float = _default("max_iou_distance")
     lambda_motion: float = 0.0
     camera: CameraModel | None = None
     blas_threads: int | None = 1
 
+    KIND: ClassVar[str] = "deepsort"
+
     def __post_init__(self) -> None:
-        check_at_least("max_age", self.max_age, 1)
-        check_at_least("n_init", self.n_init, 1)
-        check_at_least("nn_budget", self.nn_budget, 1, none_ok=True)
-        check_unit("lambda_motion", self.lambda_motion)
+        check_tracker_fields(self, self.KIND)
+
+    @classmethod
+    def reference(cls, **overrides) -> TrackerConfig:
+        """The reference application's parameters (deep_sort_app.py: ``min_confidence``
+        0.8, ``nn_budget`` None), the schema's ``reference`` preset, with ``overrides``."""
+        return cls(**{**TRACKER.preset("reference"), **overrides})

@@ -10,9 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from perception.columns import Columns
+
 
 @dataclass(frozen=True)
-class Detections:
+class Detections(Columns):
     """``N`` detections of one frame.
 
     Attributes:
@@ -26,9 +28,6 @@ class Detections:
     confidence: np.ndarray
     class_id: np.ndarray
     feature: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.tlwh)
 
     @classmethod
     def from_arrays(
@@ -47,12 +46,6 @@ class Detections:
         if feature.ndim != 2 or len(feature) != n:
             raise ValueError(f"features must have shape (N, D) with N={n}, got {feature.shape}")
         return cls(tlwh, confidence, class_id, feature)
-
-    def select(self, index: np.ndarray) -> Detections:
-        """Detections at ``index`` (int array), in that order."""
-        return Detections(
-            self.tlwh[index], self.confidence[index], self.class_id[index], self.feature[index]
-        )
 
     def to_xyah(self) -> np.ndarray:
         """``(N, 4)`` float32 centre x, centre y, aspect ratio w/h, height."""

@@ -1,13 +1,16 @@
 """Intersection over union between track boxes and detections, vectorised.
 
 The arithmetic (and its float32/float64 mix: detection boxes are float32, Kalman boxes
-float64) is the reference's ``iou`` applied to every pair at once.
+float64; areas as width × height) is the reference's ``iou`` applied to every pair at once,
+through :func:`perception.boxes.iou_from_corners`; a degenerate pair scores 0 (the
+reference divides 0 by 0 there and gets NaN).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from perception.boxes import iou_from_corners
 from perception.tracking.linear_assignment import INFTY_COST
 
 
@@ -18,15 +21,9 @@ def iou_matrix(track_tlwh: np.ndarray, det_tlwh: np.ndarray) -> np.ndarray:
         track_tlwh: ``(T, 4)`` float64 top-left x, y, width, height (px).
         det_tlwh: ``(N, 4)`` float32 boxes in the same format.
     """
-    b_tl = track_tlwh[:, None, :2]
-    b_br = (track_tlwh[:, :2] + track_tlwh[:, 2:])[:, None, :]
-    c_tl = det_tlwh[None, :, :2]
-    c_br = (det_tlwh[:, :2] + det_tlwh[:, 2:])[None, :, :]
-    wh = np.maximum(0.0, np.minimum(b_br, c_br) - np.maximum(b_tl, c_tl))
-    inter = wh[:, :, 0] * wh[:, :, 1]
-    area_b = (track_tlwh[:, 2] * track_tlwh[:, 3])[:, None]
-    area_c = (det_tlwh[:, 2] * det_tlwh[:, 3])[None, :]
-    return inter / (area_b + area_c - inter)
+    t_tl, d_tl = track_tlwh[:, :2], det_tlwh[:, :2]
+    return iou_from_corners(t_tl, t_tl + track_tlwh[:, 2:], d_tl, d_tl + det_tlwh[:, 2:],
+                            track_tlwh[:, 2] * track_tlwh[:, 3], det_tlwh[:, 2] * det_tlwh[:, 3])
 
 
 def iou_cost(

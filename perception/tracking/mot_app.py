@@ -1,4 +1,5 @@
-"""deep SORT over a MOTChallenge detection file, as the reference's deep_sort_app.py."""
+"""deep SORT over a MOTChallenge detection file, as the reference's deep_sort_app.py (with
+the settings schema's tracker defaults; ``TrackerConfig.reference()`` for the app's own)."""
 
 from __future__ import annotations
 
@@ -23,7 +24,8 @@ def track_detections(
     Args:
         detections: ``(rows, 10 + D)`` ``frame, id, x, y, w, h, conf, x, y, z, features…``
             sorted by frame; ``D = 0`` uses a constant descriptor.
-        config: tracker parameters (default: the reference application's).
+        config: tracker parameters (default: the settings schema's, as the closed loop;
+            ``TrackerConfig.reference()`` for deep_sort_app.py's).
         tracker: a tracker of ``perception.tracking.registry`` instead (``config`` unused).
         transforms: ``{frame: (3, 3)}`` ego-motion transforms from the frame before
             (``perception.tracking.ego_motion``), applied before each frame's update.

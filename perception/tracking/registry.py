@@ -31,16 +31,12 @@ from dataclasses import fields
 
 import numpy as np
 
-from perception.errors import InputError
+from perception.errors import InputError, PluginError
 from perception.plugins import build_plugin, is_plugin, plugin_name
 from perception.tracking.track import TrackOutput
 
 __all__ = ["BUILTIN_TRACKERS", "PluginError", "TrackerAdapter", "build_tracker", "build_variant",
            "tracker_kinds", "uses_appearance"]
-
-
-class PluginError(InputError):
-    """A plug-in failed or broke its contract while running (its name is in the message)."""
 
 
 def _pick(cls, config: dict, drop: frozenset[str] = frozenset({"camera"})) -> dict:
@@ -162,20 +158,24 @@ class TrackerAdapter:
         except (TypeError, ValueError):
             params = {}
         self._camera = "camera" in params
+        self.frame = 0  # frames updated so far (a plug-in's errors name the frame, from 1)
 
     def update(self, boxes: np.ndarray, features: np.ndarray | None,
                image: np.ndarray | None = None, camera=None) -> list:
         """One frame: ``boxes`` ``(N, 6)`` x1, y1, x2, y2, score, class (px; class from 0);
         ``features`` ``(N, D)`` or None; ``image`` RGB ``(H, W, 3)`` uint8 (None in replay)."""
         extra = {"camera": camera} if self._camera else {}
+        self.frame += 1
         if not self.plugin:
             return self.tracker.update(boxes, features, image, **extra)  # type: ignore[attr-defined]
+        from perception.plugin_adapters import normalise_tracks
+
         try:
             out = self.tracker.update(boxes, features, image, **extra)  # type: ignore[attr-defined]
         except Exception as err:  # noqa: BLE001 - the plug-in's own failure, named
             raise PluginError(f"tracker plug-in {self.name}: update() raised "
-                              f"{type(err).__name__}: {err}") from None
-        return normalise_tracks(out, self.name)
+                              f"{type(err).__name__}: {err} (on frame {self.frame})") from None
+        return normalise_tracks(out, self.name, self.frame)
 
     @property
     def supports_ego_motion(self) -> bool:
@@ -187,47 +187,3 @@ class TrackerAdapter:
         (before :meth:`update`); a tracker without ``apply_ego_motion`` ignores it."""
         if self.supports_ego_motion:
             self.tracker.apply_ego_motion(transform)  # type: ignore[attr-defined]
-
-
-def _output(track_id: object, box: object, class_id: object, name: str) -> TrackOutput:
-    try:
-        x1, y1, x2, y2 = (float(v) for v in np.asarray(box, dtype=np.float64).reshape(4))
-        tid = int(track_id)  # type: ignore[call-overload]
-    except (TypeError, ValueError):
-        raise PluginError(f"tracker plug-in {name}: a track needs an integer id and a box of "
-                          f"4 numbers x1, y1, x2, y2; got id {track_id!r}, box {box!r}") from None
-    if not all(np.isfinite((x1, y1, x2, y2))):
-        raise PluginError(f"tracker plug-in {name}: track {tid} has a non-finite box")
-    cls = int(class_id) if class_id is not None else -1  # type: ignore[call-overload]
-    return TrackOutput(tid, (x1, y1, x2, y2), cls, ((x1 + x2) / 2, (y1 + y2) / 2), 0, 0,
-                       "confirmed", None, (x1, y1, x2 - x1, y2 - y1))
-
-
-def normalise_tracks(out: object, name: str) -> list[TrackOutput]:
-    """A plug-in's ``update`` result as TrackOutputs (see :class:`TrackerAdapter`)."""
-    if out is None:
-        return []
-    if isinstance(out, np.ndarray):
-        if out.ndim != 2 or out.shape[1] not in (5, 6):
-            raise PluginError(f"tracker plug-in {name}: update() returned an array of shape "
-                              f"{out.shape}; expected (M, 5) or (M, 6) id, x1, y1, x2, y2"
-                              "[, class]")
-        return [_output(r[0], r[1:5], r[5] if len(r) > 5 else None, name) for r in out.tolist()]
-    if not hasattr(out, "__iter__"):
-        raise PluginError(f"tracker plug-in {name}: update() returned {type(out).__name__}; "
-                          "expected a list of tracks or an (M, 5) array")
-    tracks = []
-    for t in out:  # type: ignore[attr-defined]
-        if isinstance(t, TrackOutput):
-            tracks.append(t)
-        elif isinstance(t, dict):
-            tracks.append(_output(t.get("track_id", t.get("id")), t.get("box"),
-                                  t.get("class_id"), name))
-        elif hasattr(t, "box"):
-            tracks.append(_output(getattr(t, "track_id", getattr(t, "id", None)), t.box,
-                                  getattr(t, "class_id", None), name))
-        else:
-            raise PluginError(f"tracker plug-in {name}: update() returned {type(t).__name__} "
-                              "items; expected objects or dicts with track_id and box, or an "
-                              "(M, 5) array")
-    return tracks

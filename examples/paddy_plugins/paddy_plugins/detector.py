@@ -10,6 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from perception.settings import Setting
+
+# the schema of this plug-in's own settings (``--set detector.options.KEY=…``), checked
+# right after the import: an unknown key, a wrong type or a value out of range exits 2
+OPTIONS = {"min_height": Setting("float", 0.0, "boxes lower than this are dropped", "px",
+                                 minimum=0.0, maximum=10_000.0)}
+
 
 class TallBoxDetector:
     """The project's YOLO, keeping only boxes at least ``min_height`` pixels tall."""
@@ -33,5 +40,5 @@ def make_detector(config: dict) -> TallBoxDetector:
     """The factory named on the command line (``python:paddy_plugins.detector:make_detector``)."""
     options = config.get("options") or {}
     return TallBoxDetector(config.get("weights"), config["conf_threshold"], config["nms_iou"],
-                           config.get("threads"), options.get("min_height", 0.0),
+                           config.get("threads"), options["min_height"],
                            config.get("box_merge", 0.0))

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from perception.settings import Setting
+
 
 def iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``(A, 4)`` × ``(B, 4)`` xyxy boxes → ``(A, B)`` intersection over union."""
@@ -60,4 +62,11 @@ def make_tracker(config: dict) -> GreedyIouTracker:
     """The factory (``python:paddy_plugins.tracker:make_tracker``); ``config`` is the
     ``tracker.*`` settings."""
     options = config.get("options") or {}
-    return GreedyIouTracker(config.get("max_age", 30), options.get("min_iou", 0.3))
+    return GreedyIouTracker(config.get("max_age", 30), options["min_iou"])
+
+
+# the schema of ``--set tracker.options.KEY=…`` (on the factory: one module may hold
+# several factories), checked right after the import
+make_tracker.OPTIONS = {  # type: ignore[attr-defined]
+    "min_iou": Setting("float", 0.3, "IoU a match needs", minimum=0.0, maximum=1.0,
+                       exclusive_minimum=True)}

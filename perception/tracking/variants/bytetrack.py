@@ -21,10 +21,11 @@ majority over the track's detections; optional ego-motion compensation.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from perception.tracking.variants import box_kalman
+from perception.boxes import iou_xyxy
 from perception.tracking.variants.sort import SortConfig, SortTracker, _Track, assign
 
 __all__ = ["ByteTrackConfig", "ByteTracker"]
@@ -42,6 +43,8 @@ class ByteTrackConfig(SortConfig):
 
     high_confidence: float = 0.6
     new_track_confidence: float = 0.7
+
+    KIND: ClassVar[str] = "bytetrack"
 
 
 class ByteTracker(SortTracker):
@@ -69,10 +72,10 @@ class ByteTracker(SortTracker):
         low = np.flatnonzero(scores < cfg.high_confidence)
         min_iou = 1.0 - cfg.max_iou_distance
         first, rest, unmatched_high = assign(
-            box_kalman.iou_matrix(predicted, boxes[high]), min_iou)
+            iou_xyxy(predicted, boxes[high]), min_iou)
         matches = [(t, int(high[d])) for t, d in first]
         if rest and len(low):
-            second, _, _ = assign(box_kalman.iou_matrix(predicted[rest], boxes[low]), min_iou)
+            second, _, _ = assign(iou_xyxy(predicted[rest], boxes[low]), min_iou)
             matches += [(rest[t], int(low[d])) for t, d in second]
         thr = cfg.new_track_confidence
         spawn = [int(high[d]) for d in unmatched_high if scores[high[d]] >= thr]

@@ -24,12 +24,15 @@ detections; optional ego-motion compensation (:meth:`apply_ego_motion`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from perception.boxes import iou_xyxy
 from perception.mot_io import xyxy_to_xywh
-from perception.tracking.config import check_at_least, check_unit, pin_blas
+from perception.settings.groups import check_tracker_fields
+from perception.tracking.config import pin_blas
 from perception.tracking.ego_motion import check_transform, warp_xyxy_states
 from perception.tracking.ground_projection import CameraModel, ground_positions
 from perception.tracking.track import TrackOutput
@@ -58,10 +61,10 @@ class SortConfig:
     n_init: int = 3
     blas_threads: int | None = 1
 
+    KIND: ClassVar[str] = "sort"
+
     def __post_init__(self) -> None:
-        check_at_least("max_age", self.max_age, 0)
-        check_at_least("n_init", self.n_init, 1)
-        check_unit("max_iou_distance", self.max_iou_distance)
+        check_tracker_fields(self, self.KIND)  # ranges: the schema's tracker group
 
 
 class _Track:
@@ -194,7 +197,7 @@ class SortTracker:
     def _associate(self, predicted: np.ndarray, boxes: np.ndarray, scores: np.ndarray
                    ) -> tuple[list[tuple[int, int]], list[int]]:
         """``(track, detection)`` matches in id-allocation order; detections to spawn."""
-        iou = box_kalman.iou_matrix(predicted, boxes)
+        iou = iou_xyxy(predicted, boxes)
         matches, _, unmatched = assign(iou, 1.0 - self.config.max_iou_distance)
         thr = self.config.new_track_confidence
         return matches, [d for d in unmatched if scores[d] >= thr]

@@ -22,6 +22,7 @@ With every upgrade off the tracker is deep SORT, bit for bit (tested).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -48,6 +49,8 @@ class StrongSortConfig(TrackerConfig):
     ema_alpha: float = 0.9
     nsa: bool = True
     cascade: bool = False
+
+    KIND: ClassVar[str] = "strongsort"
 
 
 class StrongSortTracker(Tracker):

@@ -65,3 +65,54 @@ def test_a_folder_without_records_is_refused(tmp_path, capsys) -> None:
                  "--data", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert str(tmp_path) in err and "meta/episode-*.json" in err and "Traceback" not in err
+
+
+def _folder_with_one_image(tmp_path):
+    import cv2
+
+    (tmp_path / "meta").mkdir()
+    (tmp_path / "images").mkdir()
+    cv2.imwrite(str(tmp_path / "images" / "000000.png"), np.zeros((48, 64, 3), np.uint8))
+    episode = {"images": [{"file": "images/000000.png", "labels": [_label(0, 1, 2, 30, 40)]}]}
+    (tmp_path / "meta" / "episode-000000.json").write_text(json.dumps(episode))
+    weights = tmp_path / "w.pt"
+    weights.write_bytes(b"not read: from_weights is replaced")
+    return weights
+
+
+def test_detector_settings_reach_the_detector(tmp_path, monkeypatch, capsys) -> None:
+    """The detector is built by the stack builder, so `--set detector.*` applies."""
+    from perception.detector import Detector
+
+    seen = {}
+
+    class Fake:
+        def detect(self, rgb):
+            seen["shape"] = rgb.shape
+            return np.array([[1, 2, 30, 40, 0.9, 0]], float)
+
+    def fake_from_weights(path, **kwargs):
+        seen.update(path=str(path), **kwargs)
+        return Fake()
+
+    monkeypatch.setattr(Detector, "from_weights", staticmethod(fake_from_weights))
+    weights = _folder_with_one_image(tmp_path)
+    out = tmp_path / "misses.json"
+    assert main(["detector-misses", "--weights", str(weights), "--data", str(tmp_path),
+                 "--conf", "0.4", "--set", "detector.input_size=320x256",
+                 "--set", "detector.box_merge=0", "--json", str(out)]) == 0
+    assert seen["input_size"] == 320 and seen["input_height"] == 256
+    assert seen["box_merge"] == 0 and seen["conf_threshold"] == 0.4 and seen["threads"] == 2
+    assert seen["shape"] == (48, 64, 3)
+    assert json.loads(out.read_text())["classes"]["person"]["recall"] == 1.0
+    assert "person: n 1 recall 1.0" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("item", ["tracker.max_age=3", "detector.input_size=abc",
+                                  "detector.box_merge=2", "detector.kind=oracle", "nokey"])
+def test_bad_detector_settings_exit_2(tmp_path, capsys, item) -> None:
+    weights = _folder_with_one_image(tmp_path)
+    assert main(["detector-misses", "--weights", str(weights), "--data", str(tmp_path),
+                 "--set", item]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "--set" in err

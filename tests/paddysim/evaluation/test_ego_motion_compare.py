@@ -76,9 +76,12 @@ def test_compare_markdown() -> None:
     data = {"columns": ["IDSW", "IDF1"], "rows": [
         {"scenario": "s", "setting": "k=a", "IDSW": 1, "IDF1": 0.9, "error": None},
         {"scenario": "s", "setting": "k=b", "IDSW": None, "IDF1": None, "error": "boom"}],
-        "totals": [{"setting": "k=a", "IDSW": 1, "IDF1": 0.9}]}
+        "totals": [{"setting": "k=a", "combined": {"IDSW": 1, "IDF1": 0.9},
+                    "mean of scenarios": {"IDSW": 1.0, "IDF1": 0.9}}]}
     md = compare.markdown(data).splitlines()
     assert md[2] == "| s | k=a | 1 | 0.900 |" and md[3] == "| s | k=b | ERROR | ERROR |"
+    assert md[4:] == ["| **combined** | k=a | 1 | 0.900 |",
+                      "| **mean of scenarios** | k=a | 1.000 | 0.900 |"]
 
 
 @pytest.mark.parametrize("kind", ["sort", "bytetrack", "strongsort", "deepsort"])

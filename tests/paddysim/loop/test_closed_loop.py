@@ -173,8 +173,8 @@ def test_overlapped_perception_gives_the_same_outputs_as_inline(tmp_path):
 @pytest.mark.slow
 def test_bf16_detector_finds_the_same_farmer(tmp_path):
     """The shipped detector in bfloat16 on rendered frames: the boxes of float32, nearly."""
+    from perception.boxes import iou_xywh as box_iou_xywh
     from perception.detector.detector import bf16_supported
-    from perception.metrics.iou import box_iou_xywh
 
     if not bf16_supported():
         pytest.skip("this CPU has no native bfloat16")

@@ -14,9 +14,9 @@ import yaml
 from paddysim.scenario import load_scenario
 from paddysim.sensors import groundtruth
 from paddysim.world.world import World
+from perception.boxes import iou_xyxy
 from perception.build import RUNTIMES, build_detector, merge_config
 from perception.detector.detector import Detector
-from perception.detector.nms import box_iou
 from perception.errors import InputError
 
 SHIPPED = Path(__file__).resolve().parents[3] / "assets" / "models" / "yolov3-paddy-lite.pt"
@@ -44,7 +44,7 @@ def test_the_box_holds_at_every_input_size(frame_and_truth, size) -> None:
     (out,) = det([rgb])
     persons = out[out[:, 5] == 0]
     assert len(persons) >= 1
-    best = float(box_iou(persons[:1, :4], np.array([truth], float))[0, 0])
+    best = float(iou_xyxy(persons[:1, :4], np.array([truth], float))[0, 0])
     assert best > 0.75, (size, persons[0, :4].tolist(), truth)
 
 
@@ -65,9 +65,11 @@ def test_onnxruntime_gives_the_same_boxes(frame_and_truth) -> None:
 
 
 def test_a_bad_runtime_names_the_setting() -> None:
-    cfg = merge_config({"detector": {"runtime": "tensorrt"}})["detector"]
     with pytest.raises(InputError, match="detector.runtime: 'tensorrt'"):
-        build_detector(cfg)
+        merge_config({"detector": {"runtime": "tensorrt"}})  # the schema refuses it first
+    cfg = {**merge_config(None)["detector"], "runtime": "tensorrt"}
+    with pytest.raises(InputError, match="detector.runtime: 'tensorrt'"):
+        build_detector(cfg)  # and the builder, given a dict that skipped the schema
     cfg = merge_config({"detector": {"runtime": "onnxruntime", "precision": "bf16"}})["detector"]
     with pytest.raises(InputError, match="fp32 only"):
         build_detector(cfg)
@@ -81,7 +83,8 @@ def test_the_input_size_setting_reaches_both_runtimes(frame_and_truth, runtime) 
     rgb, truth = frame_and_truth
     cfg = merge_config({"detector": {"runtime": runtime, "input_size": "640x480"}})["detector"]
     persons = (out := build_detector(cfg)(rgb))[out[:, 5] == 0]
-    assert float(box_iou(persons[:1, :4], np.array([truth], float))[0, 0]) > 0.75
-    cfg = merge_config({"detector": {"runtime": runtime, "input_size": "640x470"}})["detector"]
-    with pytest.raises(InputError, match="detector.input_size"):
-        build_detector(cfg)
+    assert float(iou_xyxy(persons[:1, :4], np.array([truth], float))[0, 0]) > 0.75
+    with pytest.raises(InputError, match="detector.input_size"):  # the schema refuses it
+        merge_config({"detector": {"runtime": runtime, "input_size": "640x470"}})
+    with pytest.raises(InputError, match="detector.input_size"):  # and so does the builder
+        build_detector({**cfg, "input_size": "640x470"})

@@ -121,20 +121,22 @@ def test_ray_backend_without_ray_is_bad_input(tmp_path, monkeypatch, capsys):
 def test_local_grid_rows_settings_failures_and_resume(tmp_path, capsys):
     out = tmp_path / "sweep"
     grid = [*BASE, "--set", "oracle.miss_rate=0,1", "--out", str(out)]
-    # 'oops' is a known key with a value that makes the run raise: recorded, not fatal
-    assert cli.main([*grid[:-2], "--set", "tracker.max_age=30,oops",
+    # a value the schema allows but the run cannot use (a plug-in that does not import)
+    # fails its runs: recorded, not fatal (a value the schema refuses exits 2 before any)
+    bad = "python:no_such_plugin_module_x:make"
+    assert cli.main([*grid[:-2], "--set", f"tracker.kind=deepsort,{bad}",
                      "--out", str(out)]) == 1
     rows = rows_of(out)
     assert len(rows) == 4
-    by = {(r["oracle.miss_rate"], r["tracker.max_age"]): r for r in rows}
-    assert {r["status"] for k, r in by.items() if k[1] == "30"} == {"ok"}
-    failed = [r for k, r in by.items() if k[1] == "oops"]
+    by = {(r["oracle.miss_rate"], r["tracker.kind"]): r for r in rows}
+    assert {r["status"] for k, r in by.items() if k[1] == "deepsort"} == {"ok"}
+    failed = [r for k, r in by.items() if k[1] == bad]
     assert [r["status"] for r in failed] == ["failed", "failed"]
     assert all(r["error"] for r in failed)
     # the settings reached the runs: no misses → full recall; all missed → none
-    assert float(by[("0", "30")]["recall"]) == 1.0
-    assert float(by[("1", "30")]["recall"]) == 0.0
-    assert int(by[("1", "30")]["FN"]) > int(by[("0", "30")]["FN"])
+    assert float(by[("0", "deepsort")]["recall"]) == 1.0
+    assert float(by[("1", "deepsort")]["recall"]) == 0.0
+    assert int(by[("1", "deepsort")]["FN"]) > int(by[("0", "deepsort")]["FN"])
     for r in rows:
         assert r["scenario"] == "crossing_farmer" and r["seed"] == "0"
         assert r["detector.kind"] == "oracle"
@@ -145,10 +147,10 @@ def test_local_grid_rows_settings_failures_and_resume(tmp_path, capsys):
     assert (out / "plots" / "MOTA.png").is_file()
 
     # resume: the finished runs are skipped (nothing runs again), the failed rows stay
-    report = out / "runs" / by[("0", "30")]["run_key"] / "report.json"
+    report = out / "runs" / by[("0", "deepsort")]["run_key"] / "report.json"
     stamp = report.stat().st_mtime_ns
     capsys.readouterr()
-    assert cli.main([*grid[:-2], "--set", "tracker.max_age=30", "--out", str(out)]) == 0
+    assert cli.main([*grid[:-2], "--set", "tracker.kind=deepsort", "--out", str(out)]) == 0
     assert "0 ran ok, 0 failed, 2 already done" in capsys.readouterr().out
     assert report.stat().st_mtime_ns == stamp
     assert len(rows_of(out)) == 4
@@ -170,13 +172,16 @@ def test_ray_backend_on_a_local_two_cpu_instance(tmp_path):
     from paddysim.sweep import RayBackend
 
     plan = make_plan(["crossing_farmer"], tmp_path, seeds="0",
-                     settings=["detector.kind=oracle", "oracle.miss_rate=0,1,oops"],
+                     settings=["detector.kind=oracle", "oracle.miss_rate=0,1",
+                               "tracker.kind=deepsort,python:no_such_plugin_module_x:make"],
                      frames=int(FRAMES))
     outcome = run_sweep(plan, RayBackend(workers=2), progress=False)
-    assert (outcome.ok, outcome.failed, outcome.exit_code) == (2, 1, 1)
-    rows = {r["oracle.miss_rate"]: r for r in rows_of(tmp_path)}
+    assert (outcome.ok, outcome.failed, outcome.exit_code) == (2, 2, 1)
+    by = {(r["oracle.miss_rate"], r["tracker.kind"]): r for r in rows_of(tmp_path)}
+    rows = {m: r for (m, kind), r in by.items() if kind == "deepsort"}
     assert float(rows["0"]["recall"]) == 1.0 and float(rows["1"]["recall"]) == 0.0
-    assert rows["oops"]["status"] == "failed" and "TypeError" in rows["oops"]["error"]
+    bad = [r for (m, kind), r in by.items() if kind != "deepsort"]
+    assert all(r["status"] == "failed" and "InputError" in r["error"] for r in bad)
     # same runs, same figures as the local backend (timings aside)
     local = LocalBackend(1).run_spec(plan.specs[0])
     for fig in ("mIoU", "MOTA", "IDF1", "HOTA", "FN"):

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from perception.boxes import iou_xyxy
 from perception.detector.anchors import kmeans_anchors, split_by_scale, wh_iou
-from perception.detector.nms import batched_nms, box_iou
+from perception.detector.nms import batched_nms
 
 
 def _brute_nms(boxes, scores, classes, thr):
     keep = []
     for i in sorted(range(len(boxes)), key=lambda i: -scores[i]):
-        if all(classes[k] != classes[i] or box_iou(boxes[i:i + 1], boxes[k:k + 1])[0, 0] <= thr
+        if all(classes[k] != classes[i] or iou_xyxy(boxes[i:i + 1], boxes[k:k + 1])[0, 0] <= thr
                for k in keep):
             keep.append(i)
     return keep

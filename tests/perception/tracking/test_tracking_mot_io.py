@@ -38,6 +38,8 @@ def test_round_trip_text_and_npy_equal_reference(tmp_path: Path) -> None:
                 str(tmp_path / "det.txt"),
                 "--out",
                 str(tmp_path / "a.txt"),
+                "--preset",  # a parity run: the reference application's defaults
+                "reference",
                 "--min-confidence",
                 "0.6",
             ]
@@ -52,6 +54,8 @@ def test_round_trip_text_and_npy_equal_reference(tmp_path: Path) -> None:
                 str(tmp_path / "det.npy"),
                 "--out",
                 str(tmp_path / "b.txt"),
+                "--preset",
+                "reference",
                 "--min-confidence",
                 "0.6",
             ]
