@@ -43,6 +43,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="detector input: side in px, or WIDTHxHEIGHT (512x384)")
     bench.add_argument("--json", dest="json_out", default=None, help="also write the JSON here")
     bench.add_argument("--repeats", type=int, default=None, help="timed repetitions")
+    bench.add_argument("--rounds", type=int, default=None,
+                       help="`bench detector`: rounds of alternated timing (default 5); the "
+                       "ratio's spread is over them")
+    bench.add_argument("--quick", action="store_true",
+                       help="`bench detector`: few frames per round, no bf16 (a smoke run)")
     bench.add_argument("--config", default=None,
                        help="detector config for `bench train` (default yolov3-paddy-lite)")
     bench.set_defaults(func=_run_bench)

@@ -9,6 +9,10 @@ decoded in float32). On a CPU with native bfloat16 (AVX512-BF16 / AMX, which one
 that makes the full-width models about 3× and the lite one about 1.5× faster, at a relative
 error of a few 1e-3 on the raw maps; without native support it is refused, since emulated
 bfloat16 is slower than float32.
+
+``device="cuda"`` runs the network (and box decoding) on the GPU that torch sees; the
+letterbox, threshold and NMS stay on the CPU, so the boxes come back as the same numpy
+arrays. On a GPU, bf16 needs no CPU support. ``cpu`` (the default) is unchanged.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from perception.detector.weights import load_weights
 from perception.errors import InputError
 
 PRECISIONS = ("fp32", "bf16")
+DEVICES = ("cpu", "cuda")
 
 
 def bf16_supported() -> bool:
@@ -40,11 +45,23 @@ def bf16_supported() -> bool:
         return False
 
 
-def check_precision(precision: str, where: str = "precision") -> str:
-    """``precision`` if it is usable here, else an :class:`InputError` naming ``where``."""
+def check_device(device: str, where: str = "device") -> str:
+    """``device`` (``cpu`` or ``cuda``) if torch can run on it here, else an
+    :class:`InputError` naming ``where``."""
+    if device not in DEVICES:
+        raise InputError(f"{where}: {device!r} is not one of {', '.join(DEVICES)}.")
+    if device == "cuda" and not torch.cuda.is_available():
+        raise InputError(f"{where}: 'cuda' needs a GPU that torch sees, and this torch "
+                         f"({torch.__version__}) sees none; use cpu.")
+    return device
+
+
+def check_precision(precision: str, where: str = "precision", device: str = "cpu") -> str:
+    """``precision`` if it is usable on ``device`` here, else an :class:`InputError`
+    naming ``where`` (bf16 on the CPU needs native bfloat16; a CUDA GPU has it)."""
     if precision not in PRECISIONS:
         raise InputError(f"{where}: {precision!r} is not one of {', '.join(PRECISIONS)}.")
-    if precision == "bf16" and not bf16_supported():
+    if precision == "bf16" and device == "cpu" and not bf16_supported():
         raise InputError(f"{where}: 'bf16' needs a CPU with native bfloat16 (AVX512-BF16 or "
                          "AMX), which this one lacks; use fp32.")
     return precision
@@ -63,6 +80,7 @@ class Detector:
         max_detections: cap on boxes returned per image.
         box_merge: IoU above which a kept box averages its cluster (0 = plain NMS).
         precision: ``fp32`` or ``bf16`` (the network's arithmetic; see the module docstring).
+        device: ``cpu`` or ``cuda``: where the network and the decoding run.
     """
 
     def __init__(
@@ -78,8 +96,10 @@ class Detector:
         fuse: bool = True,
         precision: str = "fp32",
         box_merge: float = 0.0,
+        device: str = "cpu",
     ) -> None:
-        self.precision = check_precision(precision)
+        self.device = check_device(device)
+        self.precision = check_precision(precision, device=self.device)
         if threads is not None:
             torch.set_num_threads(int(threads))
         # no size given: the model's own (square or 4:3); a width alone: a square of it
@@ -105,6 +125,9 @@ class Detector:
         self._dtype = torch.bfloat16 if self.precision == "bf16" else torch.float32
         self.model = model.to(memory_format=torch.channels_last, dtype=self._dtype)
         self.model.anchors = model.anchors.float()  # pixels stay float32: only the net is bf16
+        if self.device != "cpu":
+            self.model = self.model.to(self.device)
+            self._anchors = self._anchors.to(self.device)
 
     @classmethod
     def from_weights(
@@ -125,8 +148,11 @@ class Detector:
                    conf_threshold=conf_threshold, nms_iou=nms_iou, **kwargs)  # type: ignore[arg-type]
 
     def raw(self, batch: torch.Tensor) -> torch.Tensor:
-        """``(B, 3, H, W)`` float in [0, 1] → decoded ``(B, N, 5 + C)`` in input pixels."""
+        """``(B, 3, H, W)`` float in [0, 1] → decoded ``(B, N, 5 + C)`` in input pixels
+        (on :attr:`device`)."""
         with torch.inference_mode():
+            if self.device != "cpu":
+                batch = batch.to(self.device, non_blocking=True)
             x = batch.to(self._dtype).contiguous(memory_format=torch.channels_last)
             maps = [m.float() for m in self.model(x)]
             return decode(maps, self._anchors, self.model.strides, self.model.num_classes,
@@ -138,7 +164,7 @@ class Detector:
             return []
         size = (self.input_size, self.input_height)
         boxed, infos = zip(*(letterbox(np.asarray(im), size) for im in images), strict=True)
-        preds = self.raw(torch.from_numpy(to_tensor_batch(list(boxed)))).numpy()
+        preds = self.raw(torch.from_numpy(to_tensor_batch(list(boxed)))).cpu().numpy()
         return [self._postprocess(p, info) for p, info in zip(preds, infos, strict=True)]
 
     def detect(self, image: np.ndarray) -> np.ndarray:

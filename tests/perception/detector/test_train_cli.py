@@ -1,4 +1,5 @@
-"""Training through the CLI, resuming after a kill, anchors, export and the benchmark."""
+"""Training through the CLI, resuming after a kill, anchors and export (the benchmark:
+test_bench.py)."""
 
 from __future__ import annotations
 
@@ -146,28 +147,6 @@ def test_export_onnx_matches_torch(tmp_path) -> None:
     assert np.abs(got - ref).max() <= 1e-4 * max(1.0, float(np.abs(ref).max()))
     assert np.abs(got[..., 4:] - ref[..., 4:]).max() <= 1e-4
     assert sess.get_modelmeta().custom_metadata_map["config"] == "yolov3-paddy-lite"
-
-
-def test_bench_json_keys(tmp_path, capsys) -> None:
-    from argparse import Namespace
-
-    from perception.detector import bench
-
-    assert bench.main(Namespace(size=64, json_out=str(tmp_path / "b.json"), repeats=1)) == 0
-    data = json.loads((tmp_path / "b.json").read_text())
-    for name in ("yolov3", "yolov3-paddy", "yolov3-paddy-lite", "yolov3-lite"):
-        assert set(data["configs"][name]) >= {"params", "residual_blocks", "grids", "gflops", "ms_per_frame"}
-    assert data["configs"]["yolov3-paddy"]["residual_blocks"] == 23
-    assert data["configs"]["yolov3-paddy"]["grids"] == [2, 4]
-    assert set(data["ratio_improved_over_standard"]) == {"full", "lite"}
-    assert data["configs"]["yolov3-paddy-lite-wide"]["params"] > data["configs"]["yolov3-paddy-lite"]["params"]
-    assert set(data["e2e_ms_per_frame_640x480"]) == {"yolov3-paddy-lite", "yolov3-paddy-lite-wide"}
-    assert set(data["ratio_wide_over_lite"]) == {"network", "e2e"}
-    assert data["ratio_wide_over_lite"]["network"]["rounds"] == 1
-    runtimes = data["runtimes"]  # onnx and onnxruntime come with `make install`
-    assert set(runtimes["e2e_ms_per_frame_640x480"]) == {"torch", "onnxruntime"}
-    assert runtimes["ratio_torch_over_onnxruntime"] > 0
-    assert isinstance(data["goals"]["lite_onnxruntime_e2e_le_25ms"], bool)
 
 
 def test_rectangular_input_trains_resumes_and_loads(tiny_dataset, tmp_path) -> None:
