@@ -2,4 +2,4 @@
 
 __version__ = "0.1.0"
 
-from paddysim import envs as envs  # noqa: E402  registers paddysim/PaddyAvoid-v0 (gymnasium only)
+from paddysim import envs as envs  # noqa: E402  registers PaddyAvoid-v0 when gymnasium loads

@@ -17,8 +17,8 @@ _COMMAND_MODULES = (
     "perception.detector.cli",
     "perception.tracking.cli",
     "perception.video_cli",
-    "perception.detector.evaluate",
-    "perception.appearance.encoder_eval",
+    "perception.detector.evaluate_cli",
+    "perception.appearance.encoder_eval_cli",
 )
 _BENCHMARKS = {
     "detector": "perception.detector.bench",

@@ -1,6 +1,7 @@
 """What the two command lines (``paddysim``, ``perception``) share: running a parsed
 sub-command with the project's exit codes, positive-number flags, and the scoring flags
-with their defaults (:data:`perception.metrics.score.MIN_VISIBILITY`, ``MIN_HEIGHT``).
+with their defaults (:data:`perception.score_defaults.MIN_VISIBILITY`, ``MIN_HEIGHT``).
+Light at import (no numpy): both parsers are built from it.
 
 Exit codes: 0 ok, 1 a check failed, 2 bad input (:class:`~perception.errors.InputError`:
 one clear paragraph, no traceback), 130 interrupted.
@@ -18,7 +19,7 @@ import threading
 from collections.abc import Callable
 
 from perception.errors import InputError
-from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
+from perception.score_defaults import MIN_HEIGHT, MIN_VISIBILITY
 
 
 class CheckFailed(Exception):

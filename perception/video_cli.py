@@ -11,15 +11,14 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import cv2
-
-from perception import annotate
 from perception.clitools import positive
 from perception.errors import InputError
 from perception.fileio import check_out_dir, staged_dir, write_text_atomic
-from perception.mot_io import detection_lines
-from perception.mot_io import track_lines as track_lines_of
+
+if TYPE_CHECKING:
+    import cv2
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -51,6 +50,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def open_source(source: str) -> cv2.VideoCapture:
     """A video file or, for an all-digit source, a camera index."""
+    import cv2
+
     if source.isdigit():
         cap = cv2.VideoCapture(int(source))
         if not cap.isOpened():
@@ -110,6 +111,12 @@ def main(args: argparse.Namespace) -> int:
 def _track(args: argparse.Namespace, cap: cv2.VideoCapture, stack, stage: Path) -> int:
     """Every frame of ``cap`` through ``stack``; the folder's files written into ``stage``
     (moved into place by the caller only when this returns). Returns the frame count."""
+    import cv2
+
+    from perception import annotate
+    from perception.mot_io import detection_lines
+    from perception.mot_io import track_lines as track_lines_of
+
     fps = cap.get(cv2.CAP_PROP_FPS) or 10.0
     det_lines, track_lines, n = [], [], 0
     writer = annotate.VideoWriter(stage / "video.mp4", fps)

@@ -10,11 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from paddysim.commands.detector_options import add_detector_arguments, build_detect, detector_config
-from paddysim.dataset.audit import summarise
-from perception import CLASS_NAMES
+from paddysim.commands.detector_options import add_detector_arguments
 from perception.errors import InputError
-from perception.fileio import write_json_atomic
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -35,8 +32,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Render, audit, print a table, write JSON if asked; 0 on success."""
-    from paddysim.dataset.audit import audit_rows
+    from paddysim.commands.detector_options import build_detect, detector_config
+    from paddysim.dataset.audit import audit_rows, summarise
     from paddysim.dataset.generate import Settings
+    from perception import CLASS_NAMES
+    from perception.fileio import write_json_atomic
 
     if not 1 <= args.images <= 100_000:
         raise InputError(f"--images {args.images}: expected 1 to 100000")

@@ -1,4 +1,4 @@
-"""`paddysim bench sim|loop|env|sweep [--json OUT]`: benchmarks that print JSON."""
+"""`paddysim bench sim|loop|env|sweep|startup [--json OUT]`: benchmarks that print JSON."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ BENCHMARKS = {
     "env": "paddysim.bench.env",
     "loop": "paddysim.bench.loop",
     "sweep": "paddysim.bench.sweep",
+    "startup": "paddysim.bench.startup",
 }
 
 

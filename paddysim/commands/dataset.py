@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import re
 
-from paddysim.dataset.generate import FORMATS, Settings, generate
 from perception.errors import InputError
 
 MAX_IMAGES = 10_000_000
@@ -26,6 +25,8 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _formats(text: str) -> tuple[str, ...]:
+    from paddysim.dataset.generate import FORMATS
+
     items = [f.strip().lower() for f in text.split(",") if f.strip()]
     bad = [f for f in items if f not in FORMATS]
     if bad or not items:
@@ -58,6 +59,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from paddysim.dataset.generate import Settings, generate
+
     if not 1 <= args.images <= MAX_IMAGES:
         raise InputError(f"--images must be between 1 and {MAX_IMAGES}, got {args.images}")
     if args.seed < 0:

@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from paddysim.loop import pipeline
-from paddysim.util.settings import apply_settings, parse_assignment
-from perception.build import build_detector
 from perception.errors import InputError
-from perception.stack import Detect
+
+if TYPE_CHECKING:
+    from perception.stack import Detect
 
 
 def add_detector_arguments(p: argparse.ArgumentParser, weights_required: bool) -> None:
@@ -30,6 +30,9 @@ def add_detector_arguments(p: argparse.ArgumentParser, weights_required: bool) -
 def detector_config(args: argparse.Namespace) -> dict:
     """The ``detector`` settings group from the flags, every value checked against the
     settings schema before any work starts (InputError naming the flag or key)."""
+    from paddysim.loop import pipeline
+    from paddysim.util.settings import apply_settings, parse_assignment
+
     if not 0.0 < args.conf < 1.0:
         raise InputError(f"--conf {args.conf}: expected a confidence between 0 and 1.")
     for item in args.settings:
@@ -45,6 +48,8 @@ def detector_config(args: argparse.Namespace) -> dict:
 
 def build_detect(args: argparse.Namespace) -> Detect:
     """``detect(rgb image) -> (N, 6)`` x1, y1, x2, y2, score, class for the flags."""
+    from perception.build import build_detector
+
     cfg = detector_config(args)
     if not Path(cfg["weights"]).is_file():
         raise InputError(f"--weights {cfg['weights']}: no such file")

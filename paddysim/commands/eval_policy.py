@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-from paddysim.util.settings import apply_settings
 from perception.errors import InputError
 
 OBS = ("ground_truth", "tracks", "image", "pem")
@@ -53,6 +52,7 @@ def env_config(args: argparse.Namespace) -> dict:
     """The env config from the flags (``--set`` keys are checked against the defaults)."""
     from paddysim.envs.config import default_config
     from paddysim.envs.paddy_avoid import env_perception_config
+    from paddysim.util.settings import apply_settings
 
     config = default_config()
     config["perception"] = env_perception_config(None)

@@ -11,13 +11,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import cv2
-
-from paddysim.commands.detector_options import add_detector_arguments, build_detect, detector_config
-from paddysim.dataset.misses import object_rows, read_records, summarise
-from perception import CLASS_NAMES
+from paddysim.commands.detector_options import add_detector_arguments
 from perception.errors import InputError
-from perception.fileio import write_json_atomic
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -33,6 +28,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _image(path: Path):
+    import cv2
+
     img = cv2.imread(str(path))
     if img is None:
         raise InputError(f"{path}: not a readable image (named in its episode record).")
@@ -41,6 +38,11 @@ def _image(path: Path):
 
 def run(args: argparse.Namespace) -> int:
     """Detect over every image, print a per-class table, write JSON if asked; 0 on success."""
+    from paddysim.commands.detector_options import build_detect, detector_config
+    from paddysim.dataset.misses import object_rows, read_records, summarise
+    from perception import CLASS_NAMES
+    from perception.fileio import write_json_atomic
+
     detector_config(args)  # bad flags before any reading
     records = [r for d in args.data for r in read_records(d)]
     detect = build_detect(args)

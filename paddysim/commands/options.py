@@ -6,10 +6,7 @@ from __future__ import annotations
 
 import argparse
 
-from paddysim.loop import pipeline
-from paddysim.util.settings import apply_settings
 from perception.clitools import add_scoring_arguments, positive
-from perception.settings import check_dotted
 
 __all__ = ["add_perception_arguments", "add_scoring_arguments", "config_from_flags",
            "positive"]
@@ -35,6 +32,10 @@ def config_from_flags(args: argparse.Namespace) -> dict:
     """The perception settings from the flags (see :func:`paddysim.loop.pipeline.default_config`);
     ``--set`` is applied last. Every value is checked against the settings schema here,
     before any work starts (InputError naming the flag or key)."""
+    from paddysim.loop import pipeline
+    from paddysim.util.settings import apply_settings
+    from perception.settings import check_dotted
+
     config = pipeline.default_config()
     for flag, group, key in (("--detector", "detector", "kind"), ("--weights", "detector",
                              "weights"), ("--tracker", "tracker", "kind"),

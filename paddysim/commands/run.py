@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from paddysim.commands.options import (
     add_perception_arguments,
@@ -12,10 +13,10 @@ from paddysim.commands.options import (
     config_from_flags,
     positive,
 )
-from paddysim.loop import pipeline, runner
-from paddysim.scenario import load_scenario
 from perception.errors import InputError
-from perception.fileio import check_out_dir
+
+if TYPE_CHECKING:
+    from paddysim.loop import runner
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -58,6 +59,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from paddysim.loop import runner
+    from paddysim.scenario import load_scenario
+
     if args.seed is not None and args.seed < 0:
         raise InputError("--seed must be 0 or more")
     config = config_from_flags(args)
@@ -81,6 +85,9 @@ def main(args: argparse.Namespace) -> int:
 def _out_dir(args: argparse.Namespace, scenario, suffix: str = "") -> Path:
     """The run folder, checked before any work starts (see
     :func:`perception.fileio.check_out_dir`)."""
+    from paddysim.loop import runner
+    from perception.fileio import check_out_dir
+
     out = Path(args.out) if args.out else runner.default_run_dir(scenario, suffix=suffix)
     return check_out_dir(out, args.overwrite)
 
@@ -108,6 +115,8 @@ def _replay(args: argparse.Namespace, config: dict, options: runner.RunOptions):
 
 def make_perception(config: dict, seed: int, overlap: bool):
     """The perception stage of a run: inline, or in a worker beside the renderer."""
+    from paddysim.loop import pipeline
+
     if overlap:
         from paddysim.loop.overlap import OverlappedPerception
 

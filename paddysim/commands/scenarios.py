@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from paddysim.scenario import available, load_scenario
-
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("scenarios", help="list shipped scenarios")
@@ -13,6 +11,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from paddysim.scenario import available, load_scenario
+
     names = available()
     width = max((len(n) for n in names), default=0)
     for name in names:

@@ -18,9 +18,6 @@ from pathlib import Path
 from perception.clitools import add_scoring_arguments
 from perception.errors import InputError
 from perception.fileio import write_text_atomic
-from perception.metrics import score_arrays
-from perception.metrics.score import frames_apart
-from perception.mot_io import read_dets, read_gt, read_tracks
 
 _TRACK_ROWS = ("MOTA", "MOTP", "IDF1", "HOTA", "DetA", "AssA", "IDSW", "Frag", "FP", "FN",
                "MT", "ML")
@@ -47,6 +44,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Score, print the table, write JSON if asked; 0 on success."""
+    from perception.metrics import score_arrays
+    from perception.metrics.score import frames_apart
+    from perception.mot_io import read_dets, read_gt, read_tracks
+
     if args.json_out and not Path(args.json_out).resolve().parent.is_dir():
         raise InputError(f"--json {args.json_out}: its folder does not exist.")
     gt, tracks = read_gt(args.gt), read_tracks(args.tracks)

@@ -9,13 +9,13 @@ from __future__ import annotations
 import argparse
 from datetime import datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from paddysim.commands.options import add_perception_arguments, config_from_flags
-from paddysim.evaluation import suite
-from paddysim.loop import runner
-from paddysim.scenario import available, load_scenario
 from perception.errors import InputError
-from perception.fileio import check_out_dir, staged_dir
+
+if TYPE_CHECKING:
+    from paddysim.loop import runner
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -38,6 +38,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def select(args: argparse.Namespace) -> list:
+    from paddysim.scenario import available, load_scenario
+
     if args.scenarios:
         return [load_scenario(n.strip()) for n in args.scenarios.split(",") if n.strip()]
     chosen = [load_scenario(n) for n in available()]
@@ -48,6 +50,10 @@ def select(args: argparse.Namespace) -> list:
 
 
 def main(args: argparse.Namespace) -> int:
+    from paddysim.evaluation import suite
+    from paddysim.loop import runner
+    from perception.fileio import check_out_dir, staged_dir
+
     scenarios = select(args)
     config = config_from_flags(args)
     if args.compare:  # bad input before any run
@@ -86,6 +92,7 @@ def _compare(args: argparse.Namespace, scenarios: list, out: Path, config: dict,
     """``--compare``: exit 0, or 1 when a scenario crashed (expectations are reported in
     the per-setting summaries, not gated: they are the default tracker's)."""
     from paddysim.evaluation import compare
+    from perception.fileio import staged_dir
 
     key, values = compare.parse_compare(args.compare, config)
     with staged_dir(out, args.overwrite) as work:

@@ -21,7 +21,7 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from perception.errors import InputError
+from paddysim.envs.registry import registered
 
 DISCRETE_ACTIONS = ("go", "slow", "stop")
 
@@ -90,11 +90,7 @@ ACTIONS: dict[str, type[ActionType]] = {
 
 def action_class(kind: str) -> type[ActionType]:
     """The registered class of action kind ``kind``; InputError naming the known ones."""
-    try:
-        return ACTIONS[kind]
-    except (KeyError, TypeError):
-        raise InputError(f"PaddyAvoid config: action {kind!r} is not one of "
-                         f"{', '.join(ACTIONS)}") from None
+    return registered(ACTIONS, "action", kind)
 
 
 def action_factory(env, config: dict) -> ActionType:

@@ -39,6 +39,7 @@ from gymnasium import spaces
 
 from paddysim.envs import memory as blind_memory
 from paddysim.envs.geometry import camera_pose, rotate_to_machine, to_machine
+from paddysim.envs.registry import registered
 from perception.errors import InputError
 
 FEATURES = 11
@@ -348,11 +349,7 @@ OBSERVATIONS: dict[str, type[ObservationType]] = {
 def observation_class(mode: str) -> type[ObservationType]:
     """The registered class of observation mode ``mode``; InputError naming the known
     ones."""
-    try:
-        return OBSERVATIONS[mode]
-    except (KeyError, TypeError):
-        raise InputError(f"PaddyAvoid config: obs {mode!r} is not one of "
-                         f"{', '.join(OBSERVATIONS)}") from None
+    return registered(OBSERVATIONS, "obs", mode)
 
 
 def observation_factory(env, config: dict) -> ObservationType:

@@ -6,7 +6,8 @@ the crop image and the object's box in it (``boxes.txt`` beside the crops, as
 crop). The CNN widens the box to its 1:2 input, the colour histogram reads the box
 only. Scores: :mod:`perception.appearance.reid_eval`, in the scene gallery (look-alikes)
 and against all crops. Cost: milliseconds to describe 10 boxes in one 640 × 480 frame
-(the tracker's call), median of ``repeats``.
+(the tracker's call), median of ``repeats``. Its parser:
+:mod:`perception.appearance.encoder_eval_cli`.
 """
 
 from __future__ import annotations
@@ -112,24 +113,6 @@ def evaluate_encoders(crops: str | Path, kinds: list[str], min_gap: int = 2,
         rows.append({"encoder": kind, "name": label, "scene": group, "all": every,
                      "ms_per_10_crops": ms_per_ten(describe, images, boxes)})
     return rows
-
-
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "evaluate-encoder", help="re-identification rank-1 / mAP and cost of descriptors",
-        description="Score appearance descriptors on identity crops (DIR/<scene>-<actor>/"
-        "*.jpg, as `paddysim dataset --crops` writes them): rank-1 and mAP with each "
-        "query's own scene as the gallery (look-alikes) and with all crops, and ms per "
-        "10 crops.")
-    p.add_argument("--crops", required=True, help="crops folder (one sub-folder per identity)")
-    p.add_argument("--encoder", action="append", default=None, metavar="KIND",
-                   help="cnn (shipped), cnn:FILE, histogram, constant or python:…; repeat "
-                        "to compare (default: cnn, histogram, constant)")
-    p.add_argument("--min-gap", type=int, default=2,
-                   help="frames between a query and its identity's gallery crops (default 2)")
-    p.add_argument("--threads", type=int, default=1)
-    p.add_argument("--json", dest="json_out", default=None)
-    p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:

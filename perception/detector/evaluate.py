@@ -3,6 +3,7 @@ AP@0.5, overall and per class, with the median time per image — the paper's Ta
 given the improved and the standard model side by side.
 
 ``perception evaluate --weights A.pt [--weights B.pt] --data DIR [--data DIR2] [--json OUT]``
+(its parser: :mod:`perception.detector.evaluate_cli`)
 (several ``--data`` folders are scored as one pooled set: a 300-image set's height-band
 figures move by ±0.03 from one seed to another, so a comparison there wants more images).
 """
@@ -16,7 +17,7 @@ import numpy as np
 
 from perception.detector.datasets import load_sample, read_datasets
 from perception.detector.input_size import parse_input_size
-from perception.detector.nms import BOX_MERGE, check_box_merge
+from perception.detector.nms import check_box_merge
 from perception.errors import InputError
 from perception.fileio import write_json_atomic
 from perception.metrics.detection import match_detections, per_height, summarise
@@ -99,29 +100,6 @@ def evaluate(detector, data_dir: str | list[str], max_images: int | None = None)
             "images": len(times),
             "ms_per_image": round(ms, 2), "fps": round(1000 / ms, 2),
             **score(arrays, tuple(detector.class_names))}
-
-
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("evaluate", help="score detectors on a labelled dataset")
-    p.add_argument("--weights", action="append", required=True,
-                   help="a weights file; repeat to compare models side by side")
-    p.add_argument("--data", required=True, action="append",
-                   help="dataset folder (YOLO txt or VOC XML); repeat to score several "
-                        "as one pooled set")
-    p.add_argument("--max-images", type=int, default=None)
-    p.add_argument("--conf-threshold", type=float, default=0.05,
-                   help="low, so that AP sees the whole precision-recall curve")
-    p.add_argument("--box-merge", type=float, default=BOX_MERGE, metavar="IOU",
-                   help="kept boxes average their NMS cluster above this IoU; 0 = plain NMS "
-                        f"(default {BOX_MERGE}, as in the closed loop)")
-    p.add_argument("--img-size", default=None,
-                   help="network input side in px or WIDTHxHEIGHT, multiples of 32 "
-                        "(default: the weights' own)")
-    p.add_argument("--threads", type=int, default=2)
-    p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
-                   help="the network's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
-    p.add_argument("--json", dest="json_out", default=None)
-    p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:

@@ -10,11 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from perception.boxes import iou_xyxy
+from perception.detector.defaults import BOX_MERGE as BOX_MERGE  # re-exported: its old home
 from perception.errors import InputError
-
-# The IoU above which the closed loop and `perception evaluate` merge an NMS cluster
-# (merge_clusters); 0 turns merging off.
-BOX_MERGE = 0.6
 
 
 def check_box_merge(value: object, where: str = "box_merge") -> float:

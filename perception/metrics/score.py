@@ -30,10 +30,9 @@ from perception.metrics.hota import HOTA
 from perception.metrics.identity import Identity
 from perception.metrics.sequence import Sequence, build_sequence, dont_care_keep
 from perception.mot_io import MotRows, read_mot, rows_from_array
+from perception.score_defaults import MIN_HEIGHT, MIN_VISIBILITY
 
 Rows = MotRows | np.ndarray
-MIN_VISIBILITY = 0.25  # GT visible below this fraction is don't-care (the default)
-MIN_HEIGHT = 10.0  # px: GT lower than this is don't-care (the default)
 
 
 def evaluate_sequence(seq: Sequence, counts: bool = False) -> dict:
