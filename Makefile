@@ -26,8 +26,9 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/paddysim run scenario crossing_farmer
 
+# both cores (pytest-xdist); tests/conftest.py starts the slow end-to-end tests first
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow"

@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from paddysim.envs import evaluate
+from perception.tables import markdown_table
 
 MODES = ("ground_truth", "pem", "tracks")
 SUMMARY_KEYS = ("collision_rate", "finish_rate", "mean_time_to_finish_s", "near_miss_rate",
@@ -65,19 +66,18 @@ def markdown(report: dict) -> str:
     """The rows as a Markdown table: per mode collision rate / finish rate / mean time
     ("not run" where a row lacks a mode, e.g. rows merged from several reports)."""
     modes = report["modes"]
-    head = "| policy | scenario | " + " | ".join(
-        f"{m} coll. / fin. / time s" for m in modes) + " | pem − tracks | agree |"
-    lines = [head, "|" + "---|" * (len(modes) + 4)]
+    headers = ["policy", "scenario", *(f"{m} coll. / fin. / time s" for m in modes),
+               "pem − tracks", "agree"]
 
     def fmt(v, pattern="{:.2f}"):
         return "–" if v is None else pattern.format(v)
 
+    rows = []
     for r in report["rows"]:
         cells = [f"{fmt(r[m]['collision_rate'])} / {fmt(r[m]['finish_rate'])} / "
                  f"{fmt(r[m]['mean_time_to_finish_s'], '{:.1f}')}" if m in r else "not run"
                  for m in modes]
         gap = "–" if r["collision_gap"] is None else f"{r['collision_gap']:+.2f}"
         agree = "–" if r["agree"] is None else ("yes" if r["agree"] else "**no**")
-        lines.append(f"| {r['policy']} | {r['scenario']} | " + " | ".join(cells)
-                     + f" | {gap} | {agree} |")
-    return "\n".join(lines)
+        rows.append([r["policy"], r["scenario"], *cells, gap, agree])
+    return markdown_table(headers, rows)

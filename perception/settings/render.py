@@ -7,6 +7,7 @@ import json
 from collections.abc import Iterable
 
 from perception.settings.core import Group, walk
+from perception.tables import markdown_table
 
 COLUMNS = ("name", "default", "allowed", "unit", "doc")
 
@@ -63,12 +64,11 @@ def as_markdown(groups: dict[str, tuple[Group, tuple[str, ...]]], title: str = "
     if intro:
         out += [intro, ""]
     for name, (g, skip) in groups.items():
-        out += [f"## {name}", "", g.doc[:1].upper() + g.doc[1:] + ".", "",
-                "| name | default | allowed | unit | doc |", "|---|---|---|---|---|"]
-        for r in rows(g, skip):
-            cells = [f"`{r['name']}`", f"`{_text(r['default'])}`", r["allowed"], r["unit"],
-                     r["doc"]]
-            out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+        out += [f"## {name}", "", g.doc[:1].upper() + g.doc[1:] + ".", ""]
+        out.append(markdown_table(
+            ["name", "default", "allowed", "unit", "doc"],
+            ([f"`{r['name']}`", f"`{_text(r['default'])}`", r["allowed"], r["unit"], r["doc"]]
+             for r in rows(g, skip))))
         for preset, values in g.presets.items():
             out += ["", f"Preset `{preset}`: `{json.dumps(dict(values))}`"]
         out.append("")
