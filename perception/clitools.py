@@ -101,6 +101,34 @@ def positive(kind: type) -> Callable[[str], object]:
     return parse
 
 
+def bounded(kind: type, minimum: float | None = None,
+            maximum: float | None = None) -> Callable[[str], object]:
+    """An argparse ``type`` for a finite number of ``kind`` (int or float) within
+    ``[minimum, maximum]`` (an end left None is open)."""
+    allowed = " and ".join(part for part in (
+        f">= {minimum:g}" if minimum is not None else "",
+        f"<= {maximum:g}" if maximum is not None else "") if part) or "finite"
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {'an integer' if kind is int else 'a number'}"
+                                             f", got {text!r}") from None
+        if not math.isfinite(value) or (minimum is not None and value < minimum) \
+                or (maximum is not None and value > maximum):
+            raise argparse.ArgumentTypeError(f"expected a number {allowed}, got {text!r}")
+        return value
+
+    return parse
+
+
+#: a seed: an integer 0 or more
+seed = bounded(int, 0)
+#: a share or probability: a number from 0 to 1
+fraction = bounded(float, 0.0, 1.0)
+
+
 def non_negative(text: str) -> float:
     """An argparse ``type`` for a finite float 0 or more."""
     try:

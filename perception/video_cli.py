@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from perception.clitools import positive
+from perception.clitools import fraction, positive
 from perception.errors import InputError
 from perception.fileio import check_out_dir, staged_dir, write_text_atomic
 
@@ -38,11 +38,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="replace a non-empty --out whole, once the run is complete")
     p.add_argument("--gt", default=None, help="MOTChallenge gt.txt to score against")
-    p.add_argument("--conf-threshold", type=float, default=0.3)
-    p.add_argument("--min-confidence", type=float, default=0.3,
+    p.add_argument("--conf-threshold", type=fraction, default=0.3)
+    p.add_argument("--min-confidence", type=fraction, default=0.3,
                    help="deep SORT's detection confidence filter")
     p.add_argument("--max-frames", type=positive(int), default=None)
-    p.add_argument("--threads", type=int, default=2, help="torch threads for the detector")
+    p.add_argument("--threads", type=positive(int), default=2, help="torch threads for the detector")
     p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                    help="the detector's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
     p.set_defaults(func=main)

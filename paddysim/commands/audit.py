@@ -11,6 +11,7 @@ import argparse
 from pathlib import Path
 
 from paddysim.commands.detector_options import add_detector_arguments
+from perception.clitools import positive, seed
 from perception.errors import InputError
 
 
@@ -20,11 +21,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "label-audit",
         help="labels against their actors' pixels without fragments and thin parts; a "
              "detector's fit against each")
-    p.add_argument("--images", type=int, default=300, help="images to render (default 300)")
-    p.add_argument("--seed", type=int, default=5001,
+    p.add_argument("--images", type=positive(int), default=300, help="images to render (default 300)")
+    p.add_argument("--seed", type=seed, default=5001,
                    help="dataset seed: the images are `paddysim dataset --seed`'s (default "
                         "5001, held-out-3's)")
-    p.add_argument("--frames-per-episode", type=int, default=5)
+    p.add_argument("--frames-per-episode", type=positive(int), default=5)
     add_detector_arguments(p, weights_required=False)
     p.add_argument("--json", dest="json_out", metavar="OUT", help="also write the JSON here")
     p.set_defaults(func=run)

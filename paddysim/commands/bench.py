@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import importlib
 
+from perception.clitools import positive
+
 BENCHMARKS = {
     "sim": "paddysim.bench.sim",
     "env": "paddysim.bench.env",
@@ -18,7 +20,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("bench", help="benchmarks that print JSON")
     p.add_argument("kind", choices=sorted(BENCHMARKS))
     p.add_argument("--json", dest="json_out", default=None, help="also write the JSON here")
-    p.add_argument("--repeats", type=int, default=None, help="timed repetitions")
+    p.add_argument("--repeats", type=positive(int), default=None, help="timed repetitions")
     p.set_defaults(func=main)
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import re
 
+from perception.clitools import positive, seed
 from perception.errors import InputError
 
 MAX_IMAGES = 10_000_000
@@ -39,11 +40,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``paddysim dataset`` to the ``paddysim`` command line."""
     p = subparsers.add_parser("dataset", help="render randomised training data (YOLO, VOC, "
                               "COCO labels; crops for the appearance encoder)")
-    p.add_argument("--images", type=int, required=True, help="number of images")
+    p.add_argument("--images", type=positive(int), required=True, help="number of images")
     p.add_argument("--out", required=True, help="output folder (resumed if it holds a "
                    "partial dataset made with the same flags)")
-    p.add_argument("--seed", type=int, default=0, help="generation seed (default 0)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--seed", type=seed, default=0, help="generation seed (default 0)")
+    p.add_argument("--workers", type=positive(int), default=1, help="worker processes (default 1)")
     p.add_argument("--format", default="yolo,voc,coco",
                    help="label formats, comma-separated: yolo,voc,coco (default all)")
     p.add_argument("--crops", action="store_true",
@@ -52,7 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="3-5 actors per episode, those of a class in one outfit or coat "
                         "(identity crops for training and testing re-identification)")
     p.add_argument("--size", default="640x480", help="image size WxH (default 640x480)")
-    p.add_argument("--frames-per-episode", type=int, default=10,
+    p.add_argument("--frames-per-episode", type=positive(int), default=10,
                    help="frames rendered from each randomised scene (default 10)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)

@@ -10,6 +10,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from perception.clitools import fraction
 from perception.errors import InputError
 
 if TYPE_CHECKING:
@@ -20,7 +21,7 @@ def add_detector_arguments(p: argparse.ArgumentParser, weights_required: bool) -
     """``--weights``, ``--conf`` and ``--set detector.KEY=VALUE`` on ``p``."""
     p.add_argument("--weights", required=weights_required, default=None,
                    help="detector weights (.pt)")
-    p.add_argument("--conf", type=float, default=0.3,
+    p.add_argument("--conf", type=fraction, default=0.3,
                    help="confidence threshold, the closed loop's operating point (default 0.3)")
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="a detector setting, e.g. detector.input_size=640x480 or "

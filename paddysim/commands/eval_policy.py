@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from perception.clitools import seed
 from perception.errors import InputError
 
 OBS = ("ground_truth", "tracks", "image", "pem")
@@ -35,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario", required=True, help="a shipped scenario name or a file")
     p.add_argument("--episodes", type=_count, default=10, help="episodes per mode (10)")
     p.add_argument("--obs", choices=OBS, default="ground_truth", help="observation mode")
-    p.add_argument("--seed", type=int, default=0, help="seed of the first episode (0)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the first episode (0)")
     p.add_argument("--no-gap", action="store_true",
                    help="run only --obs (no perception gap: skips the slow tracks mode)")
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",

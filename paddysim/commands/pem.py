@@ -7,6 +7,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from perception.clitools import fraction, positive, seed
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("pem", help="perception error model: fit from runs, report")
@@ -15,7 +17,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     f.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run folders (gt.jsonl, "
                    "det.txt, tracks.txt), e.g. from `paddysim run scenario NAME --out DIR`")
     f.add_argument("--out", required=True, help="the model file to write (pem.json)")
-    f.add_argument("--match-iou", type=float, default=0.3, help="box match IoU (0.3)")
+    f.add_argument("--match-iou", type=fraction, default=0.3, help="box match IoU (0.3)")
     f.set_defaults(func=fit_main)
     r = sub.add_parser("report", help="print a model's figures and draw its curves")
     r.add_argument("model", help="a pem.json")
@@ -29,12 +31,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v.add_argument("--scenarios", default="head_on_approach,encounters:heldout",
                    help="comma-separated scenarios or families (default: head_on_approach,"
                    "encounters:heldout)")
-    v.add_argument("--episodes", type=int, default=10, help="episodes per cell and mode (10)")
-    v.add_argument("--seed", type=int, default=0, help="seed of the first episode (0)")
+    v.add_argument("--episodes", type=positive(int), default=10, help="episodes per cell and mode (10)")
+    v.add_argument("--seed", type=seed, default=0, help="seed of the first episode (0)")
     v.add_argument("--modes", default="ground_truth,pem,tracks",
                    help="observation modes (default: ground_truth,pem,tracks)")
     v.add_argument("--model", default=None, help="the pem.json (default: the shipped one)")
-    v.add_argument("--tolerance", type=float, default=0.1,
+    v.add_argument("--tolerance", type=fraction, default=0.1,
                    help="|pem − tracks| collision rate for a cell to agree (0.1)")
     v.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="env setting, as for eval-policy")

@@ -13,6 +13,7 @@ from paddysim.commands.options import (
     config_from_flags,
     positive,
 )
+from perception.clitools import seed
 from perception.errors import InputError
 
 if TYPE_CHECKING:
@@ -27,7 +28,7 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def add_run_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    p.add_argument("--seed", type=seed, default=None, help="override the scenario's seed")
     length = p.add_mutually_exclusive_group()
     length.add_argument("--duration", type=positive(float), default=None, help="seconds")
     length.add_argument("--frames", type=positive(int), default=None, help="camera frames")

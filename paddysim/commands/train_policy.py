@@ -8,6 +8,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from perception.clitools import positive, seed
 from perception.errors import InputError
 
 
@@ -17,10 +18,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--obs", choices=["pem", "ground_truth"], default="pem")
     p.add_argument("--scenarios", default="encounters:train",
                    help="comma-separated scenario names, files or families (one env each)")
-    p.add_argument("--steps", type=int, default=100_000, help="agent steps in all")
+    p.add_argument("--steps", type=positive(int), default=100_000, help="agent steps in all")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--checkpoint-every", type=int, default=10_000)
+    p.add_argument("--seed", type=seed, default=0)
+    p.add_argument("--checkpoint-every", type=positive(int), default=10_000)
     p.add_argument("--resume", action="store_true", help="go on from DIR's newest checkpoint")
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="env setting, e.g. action=discrete or perception.pem=FILE")
@@ -29,16 +30,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="bounds: each feature divided by its space's bound (into -1..1); "
                         "bounds_no_box: the same with the obstacles' image boxes zeroed; "
                         "bounds_positions: boxes and velocities zeroed")
-    p.add_argument("--envs-per-scenario", type=int, default=4,
+    p.add_argument("--envs-per-scenario", type=positive(int), default=4,
                    help="env copies per scenario stepping together (own seeds)")
     p.add_argument("--no-reward-norm", action="store_true",
                    help="train on the raw rewards (default: VecNormalize's scaled returns)")
     p.add_argument("--init-from", default=None, metavar="BASELINE",
                    help="clone this baseline (e.g. stop_until_clear) before PPO: actor and "
                         "critic fitted to its episodes (rewards then stay unnormalised)")
-    p.add_argument("--init-steps", type=int, default=20_000,
+    p.add_argument("--init-steps", type=positive(int), default=20_000,
                    help="agent steps of the baseline to clone (with --init-from)")
-    p.add_argument("--lr", type=float, default=3e-4, help="PPO's Adam learning rate")
+    p.add_argument("--lr", type=positive(float), default=3e-4, help="PPO's Adam learning rate")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import argparse
 
+from perception.clitools import bounded, positive
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
@@ -18,9 +20,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--encoder", action="append", default=None, metavar="KIND",
                    help="cnn (shipped), cnn:FILE, histogram, constant or python:…; repeat "
                         "to compare (default: cnn, histogram, constant)")
-    p.add_argument("--min-gap", type=int, default=2,
+    p.add_argument("--min-gap", type=bounded(int, 0), default=2,
                    help="frames between a query and its identity's gallery crops (default 2)")
-    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--threads", type=positive(int), default=1)
     p.add_argument("--json", dest="json_out", default=None)
     p.set_defaults(func=_main)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 
+from perception.clitools import bounded, fraction, positive
 from perception.detector.defaults import BOX_MERGE
 
 
@@ -15,16 +16,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--data", required=True, action="append",
                    help="dataset folder (YOLO txt or VOC XML); repeat to score several "
                         "as one pooled set")
-    p.add_argument("--max-images", type=int, default=None)
-    p.add_argument("--conf-threshold", type=float, default=0.05,
+    p.add_argument("--max-images", type=positive(int), default=None)
+    p.add_argument("--conf-threshold", type=fraction, default=0.05,
                    help="low, so that AP sees the whole precision-recall curve")
-    p.add_argument("--box-merge", type=float, default=BOX_MERGE, metavar="IOU",
+    p.add_argument("--box-merge", type=bounded(float, 0.0, 1.0), default=BOX_MERGE, metavar="IOU",
                    help="kept boxes average their NMS cluster above this IoU; 0 = plain NMS "
                         f"(default {BOX_MERGE}, as in the closed loop)")
     p.add_argument("--img-size", default=None,
                    help="network input side in px or WIDTHxHEIGHT, multiples of 32 "
                         "(default: the weights' own)")
-    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--threads", type=positive(int), default=2)
     p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                    help="the network's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
     p.add_argument("--json", dest="json_out", default=None)

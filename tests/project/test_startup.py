@@ -33,7 +33,7 @@ def test_parsers_import_no_heavy_module_and_the_env_still_registers():
 
 def test_bench_startup_is_a_bench_kind(capsys):
     assert paddysim_main(["bench", "startup", "--repeats", "-1"]) == 2
-    assert "--repeats -1" in capsys.readouterr().err
+    assert "argument --repeats: expected a positive number, got '-1'" in capsys.readouterr().err
 
 
 def test_measure_takes_the_median_and_checks_the_exit_code():

@@ -49,8 +49,8 @@ def test_its_labels_are_the_datasets(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("flags, words", [
-    (["--images", "0"], "--images 0"),
-    (["--conf", "1.5"], "--conf 1.5"),
+    (["--images", "0"], "argument --images: expected a positive number, got '0'"),
+    (["--conf", "1.5"], "argument --conf: expected a number >= 0 and <= 1, got '1.5'"),
     (["--weights", "nope.pt"], "--weights nope.pt: no such file"),
 ])
 def test_bad_flags_exit_2(flags: list[str], words: str, capsys) -> None:
