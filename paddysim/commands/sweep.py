@@ -21,12 +21,10 @@ from perception.errors import InputError
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``paddysim sweep``."""
-    p = subparsers.add_parser(
-        "sweep", help="a grid of runs (scenarios × seeds × settings) into one table",
-        description="Run every combination of scenarios, seeds and --set values as an "
-                    "independent closed-loop run; rows in OUT/results.csv, aggregates in "
-                    "OUT/summary.md. Resumable: the same command again skips finished runs. "
-                    "Exit 0 all ok, 1 some run failed, 2 bad input.")
+    # the module's doc is the command's: one text for readers of the code and of --help
+    details = __doc__.split("\n\n", 1)[1].replace("``", "`")
+    p = subparsers.add_parser("sweep", description=details,
+                              help="a grid of runs (scenarios × seeds × settings) into one table")
     p.add_argument("--scenarios", default=None, metavar="A,B",
                    help="shipped scenario names or scenario files, comma-separated")
     p.add_argument("--replay", nargs="+", default=[], metavar="RUN_DIR",
