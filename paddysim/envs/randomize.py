@@ -19,8 +19,10 @@ DEFAULT_SPEED = {"farmer": 0.9, "buffalo": 0.7}  # as paddysim.world.world.World
 
 
 def _pause(seconds: float, posture: str | None) -> dict:
+    """The wait before an actor's script: a pause marked ``delay``, so that the script's
+    ``after:`` triggers do not count it as a step."""
     return {"walk_to": None, "speed": None, "pause": float(seconds), "posture": posture,
-            "for": None, "turn_to": None, "wander": None, "follow": None}
+            "for": None, "turn_to": None, "wander": None, "follow": None, "delay": True}
 
 
 def jitter(scenario: Scenario, rng: np.random.Generator, cfg: dict) -> Scenario:

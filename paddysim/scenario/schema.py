@@ -34,6 +34,8 @@ class Field:
     minimum: float | None = None
     maximum: float | None = None
     absent_none: bool = False  # a nested mapping that is None when the key is absent
+    nonempty: bool = False  # a nested mapping, when given, needs one of its keys set
+    omit_absent: bool = False  # absent (or null): no key in the validated mapping at all
 
 
 # the camera block: its settings are declared once, here, and CameraConfig
@@ -63,6 +65,28 @@ GPS = {"sigma": Field(float, 0.02, minimum=0), "rate": Field(float, 10.0, minimu
        "heading_sigma": Field(float, 0.005, minimum=0),
        "dropout": Field(float, 0.0, minimum=0, maximum=1)}
 STEP_KEYS = ("walk_to", "pause", "posture", "turn_to", "wander", "follow")
+
+
+def _comparison() -> Field:
+    """``{lt|le|gt|ge: number}`` (one or more, all must hold) of a quantity >= 0."""
+    return Field(absent_none=True, nonempty=True, omit_absent=True, kind={
+        op: Field(float, None, minimum=0, omit_absent=True) for op in ("lt", "le", "gt", "ge")})
+
+
+# a step that starts when a condition holds (paddysim.world.triggers says what each key
+# measures); all given keys must hold. Only given keys appear in the validated mapping.
+WHEN = {
+    "distance_to_machine": _comparison(),  # m, actor root to the machine's footprint
+    "time_to_collision": _comparison(),  # s, at the machine's current velocity
+    "machine_passes": Field(absent_none=True, nonempty=True, omit_absent=True, kind={
+        "along": Field(float, None, minimum=0, omit_absent=True),  # m along the path
+        "point": Field("vec2", omit_absent=True)}),  # [ahead, left] m, projected on it
+    # another actor finished its script step (counted from 1)
+    "after": Field(absent_none=True, omit_absent=True, kind={
+        "actor": Field(int, required=True, minimum=1),
+        "step": Field(int, required=True, minimum=1)}),
+    "time": _comparison(),  # s since the scenario start
+}
 STEP = {
     "walk_to": Field("vec2"), "speed": Field(float, None, minimum=0.05, maximum=3.0),
     "pause": Field(float, None, minimum=0), "posture": Field(str), "for": Field(float, None,
@@ -74,6 +98,8 @@ STEP = {
         "actor": Field(int, required=True, minimum=1), "distance": Field(float, 2.0, minimum=0.3),
         "for": Field(float, 1e9, minimum=0), "speed": Field(float, 1.0, minimum=0.05,
                                                             maximum=3.0)}),
+    # absent: no key in the validated step, so resolved scenario.yaml files stay as they were
+    "when": Field(absent_none=True, nonempty=True, omit_absent=True, kind=WHEN),
 }
 FARMER_LOOKS = ("shirt", "trousers", "skin", "sleeves", "rolled", "build")
 BUFFALO_LOOKS = ("hide", "socks", "horns")
@@ -154,7 +180,11 @@ class _Validator:
         out = {}
         for key, spec in schema.items():
             if key in value:
-                out[key] = self.value(value[key], spec, path + (key,))
+                got = self.value(value[key], spec, path + (key,))
+                if got is not None or not spec.omit_absent:
+                    out[key] = got
+            elif spec.omit_absent:
+                continue
             elif spec.required:
                 self.fail(path, f"missing required key {key!r}")
             elif isinstance(spec.kind, dict) and not spec.absent_none:
@@ -165,10 +195,15 @@ class _Validator:
 
     def value(self, v: Any, spec: Field, path: tuple) -> Any:
         kind = spec.kind
+        if spec.nonempty and (v is None or v == {}):
+            self.fail(path, f"empty; give at least one of {', '.join(kind)}")
         if v is None and not spec.required and (spec.absent_none or not isinstance(kind, dict)):
             return None if spec.absent_none else spec.default
         if isinstance(kind, dict):
-            return self.mapping(v, kind, path)
+            out = self.mapping(v, kind, path)
+            if spec.nonempty and all(x is None for x in out.values()):
+                self.fail(path, f"empty; give at least one of {', '.join(kind)}")
+            return out
         if isinstance(kind, tuple) and kind[0] == "list":
             if not isinstance(v, list):
                 self.fail(path, f"expected a list, got {type(v).__name__}")
@@ -217,6 +252,67 @@ class _Validator:
         return v
 
 
+def _check_triggers(v: _Validator, actors: list[dict]) -> None:
+    """What the field table cannot see in ``when`` mappings: bounds that can never hold,
+    ``machine_passes`` with both along and point, ``after`` naming an unknown
+    actor or step, and steps that wait on each other in a circle (they would never start)."""
+    index = {actor["id"]: i for i, actor in enumerate(actors)}
+    waits: dict[tuple[int, int], tuple[int, int]] = {}  # (actor i, step j) -> (i', j')
+    for i, actor in enumerate(actors):
+        for j, step in enumerate(actor["script"]):
+            when = step.get("when")
+            if when is None:
+                continue
+            path = ("actors", i, "script", j, "when")
+            for key in ("distance_to_machine", "time_to_collision", "time"):
+                if key in when:
+                    _check_bounds(v, when[key], path + (key,))
+            if len(when.get("machine_passes", {})) > 1:
+                v.fail(path + ("machine_passes",), "give along (m along the path) or point "
+                       "([ahead, left] m), not both")
+            after = when.get("after")
+            if after is None:
+                continue
+            other = index.get(after["actor"])
+            if other is None:
+                known = ", ".join(map(str, sorted(index)))
+                v.fail(path + ("after", "actor"), f"no actor with id {after['actor']} (the "
+                       f"actors' ids are {known})")
+            n = len(actors[other]["script"])
+            if after["step"] > n:
+                v.fail(path + ("after", "step"), f"step {after['step']} is out of range: actor "
+                       f"{after['actor']} has {n} script step{'s' * (n != 1)} (counted from 1)")
+            waits[(i, j)] = (other, after["step"] - 1)
+    for start in waits:  # step (i, j) starts after (i, j - 1) and what it waits for end
+        seen, todo = set(), [start]
+        while todo:
+            i, j = todo.pop()
+            for node in ((i, j - 1), waits.get((i, j))):
+                if node is None or node[1] < 0:
+                    continue
+                if node == start:
+                    i0, j0 = start
+                    v.fail(("actors", i0, "script", j0, "when", "after"),
+                           f"actor {actors[i0]['id']} step {j0 + 1} waits, through after: "
+                           "triggers, for itself to finish: it would never start")
+                if node not in seen:
+                    seen.add(node)
+                    todo.append(node)
+
+
+def _check_bounds(v: _Validator, bounds: dict, path: tuple) -> None:
+    """A comparison mapping whose lower bound lies above its upper bound never holds."""
+    lows = [(bounds[k], k) for k in ("gt", "ge") if k in bounds]
+    highs = [(bounds[k], k) for k in ("lt", "le") if k in bounds]
+    if not lows or not highs:
+        return
+    low, low_op = max(lows, key=lambda b: (b[0], b[1] == "gt"))
+    high, high_op = min(highs, key=lambda b: (b[0], b[1] == "le"))
+    strict = low_op == "gt" or high_op == "lt"
+    if low > high or (low == high and strict):
+        v.fail(path, f"{low_op} {low:g} and {high_op} {high:g} can never both hold")
+
+
 def _dotted(path: tuple) -> str:
     return dotted_path(path)
 
@@ -263,6 +359,7 @@ def validate(raw: Any, source: str, lines: dict[tuple, int]) -> dict:
             if step["follow"] is not None and step["follow"]["actor"] not in ids:
                 v.fail(("actors", i, "script", j, "follow", "actor"),
                        f"no actor with id {step['follow']['actor']}")
+    _check_triggers(v, data["actors"])
     for key, bounds in data["expect"].items():
         if not isinstance(bounds, dict) or not set(bounds) <= {"min", "max"} or not bounds:
             v.fail(("expect", key), "an expectation is a mapping with min and/or max")

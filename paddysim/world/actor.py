@@ -17,6 +17,7 @@ from paddysim.world.body import KinematicBody
 from paddysim.world.bullet import rot_z
 from paddysim.world.frustum import Frustum
 from paddysim.world.motion import Motion
+from paddysim.world.triggers import TriggerContext
 
 CLASS_OF_KIND = {"farmer": "person", "buffalo": "water_buffalo"}
 BLEND_TIME = 0.4  # s to blend into a new posture
@@ -49,8 +50,11 @@ class Actor:
             return self.looks.height
         return self.looks.shoulder
 
-    def step(self, dt: float, positions: Callable[[int], np.ndarray | None]) -> None:
-        self.motion.step(dt, positions)
+    def step(self, dt: float, positions: Callable[[int], np.ndarray | None],
+             context: TriggerContext | None = None) -> None:
+        """Advance ``dt`` s: the motion (``context`` for its ``when`` steps), then the
+        posture."""
+        self.motion.step(dt, positions, context)
         if self.kind == "farmer":
             stride = 0.34 * self.looks.height  # short strides when wading
             self.phase = self.motion.distance_walked / stride * np.pi

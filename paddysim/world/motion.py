@@ -4,12 +4,21 @@ A script is a list of steps, run in order, in field coordinates (m, rad):
 
 - ``("walk_to", (x, y), speed)`` — walk (or wade) to a point at ``speed`` m/s;
 - ``("hold", posture, seconds)`` — stay in place in a posture (``pause`` = ``stand``);
+- ``("delay", posture, seconds)`` — as ``hold``, but not a step of the script (the env's
+  random wait before it, :mod:`paddysim.envs.randomize`);
 - ``("turn_to", heading, seconds)`` — turn on the spot to a heading;
 - ``("wander", radius, seconds, speed)`` — random waypoints within ``radius`` m of where
   the step began, drawn from the actor's seeded generator;
-- ``("follow", actor_id, distance, seconds, speed)`` — walk behind another actor.
+- ``("follow", actor_id, distance, seconds, speed)`` — walk behind another actor;
+- ``("when", condition)`` — wait, holding the position and posture the step before left
+  (the start, for a first step), until ``condition.holds(x, y, context)`` (a
+  :class:`paddysim.world.triggers.Condition` on the read-only
+  :class:`~paddysim.world.triggers.TriggerContext` the world passes each step); the next
+  step then starts in the same world step. It is not a script step of its own.
 
-After the last step the actor holds its last posture.
+After the last step the actor holds its last posture. The steps given at construction
+are the script (``script_done`` counts those finished, for ``after:`` triggers); steps
+inserted later (an env's reaction) are not counted.
 """
 
 from __future__ import annotations
@@ -20,6 +29,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from paddysim.world.triggers import TriggerContext
+
 TURN_RATE = 2.0  # rad/s
 ACCEL = 1.5  # m/s^2
 
@@ -27,6 +38,12 @@ ACCEL = 1.5  # m/s^2
 def wrap(angle: float) -> float:
     """Angle wrapped to (-pi, pi]."""
     return float((angle + math.pi) % (2 * math.pi) - math.pi)
+
+
+class ScriptStep(tuple):
+    """A step of the actor's own script (a plain step tuple otherwise)."""
+
+    __slots__ = ()
 
 
 @dataclass
@@ -47,6 +64,13 @@ class Motion:
     _wander_centre: np.ndarray | None = None
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
     distance_walked: float = 0.0
+    script_done: int = 0
+
+    def __post_init__(self) -> None:
+        # a "delay" (an env's random wait before the script) holds like "hold" but is not a
+        # step of the script: after: triggers count the script's own steps
+        self.steps = [s if s[0] == "when" else ("hold", *s[1:]) if s[0] == "delay"
+                      else ScriptStep(s) for s in self.steps]
 
     @property
     def xy(self) -> np.ndarray:
@@ -57,6 +81,8 @@ class Motion:
         return self.step_index >= len(self.steps)
 
     def _advance(self) -> None:
+        if isinstance(self.steps[self.step_index], ScriptStep):
+            self.script_done += 1
         self.step_index += 1
         self._elapsed = 0.0
         self._wander_goal = self._wander_centre = None
@@ -83,13 +109,16 @@ class Motion:
         self.posture = "walk"
         return False
 
-    def step(self, dt: float, positions: Callable[[int], np.ndarray | None]) -> None:
-        """Advance ``dt`` seconds; ``positions(actor_id)`` gives other actors' (x, y)."""
+    def step(self, dt: float, positions: Callable[[int], np.ndarray | None],
+             context: TriggerContext | None = None) -> None:
+        """Advance ``dt`` seconds; ``positions(actor_id)`` gives other actors' (x, y);
+        ``context`` is what ``when`` steps read (without one they keep waiting)."""
         x0, y0 = self.x, self.y
-        self._run(dt, positions)
+        self._run(dt, positions, context)
         self.velocity = np.array([(self.x - x0) / dt, (self.y - y0) / dt])
 
-    def _run(self, dt: float, positions: Callable[[int], np.ndarray | None]) -> None:
+    def _run(self, dt: float, positions: Callable[[int], np.ndarray | None],
+             context: TriggerContext | None) -> None:
         if self.done:
             self.speed = 0.0
             if self.posture == "walk":
@@ -97,7 +126,15 @@ class Motion:
             return
         kind, *args = self.steps[self.step_index]
         self._elapsed += dt
-        if kind == "walk_to":
+        if kind == "when":
+            if context is not None and args[0].holds(self.x, self.y, context):
+                self._advance()
+                self._run(dt, positions, context)  # the triggered step starts now
+                return
+            self.speed = 0.0
+            if self.posture == "walk":
+                self.posture = self.rest_posture
+        elif kind == "walk_to":
             if self._walk_towards(args[0], args[1], dt):
                 self.posture = self.rest_posture
                 self._advance()

@@ -16,7 +16,7 @@ import numpy as np
 from paddysim.scenario import Scenario
 from paddysim.sensors.camera import Camera, CameraConfig, Frame
 from paddysim.util.rng import stream
-from paddysim.world import yielding
+from paddysim.world import triggers, yielding
 from paddysim.world.actor import Actor, make_actor
 from paddysim.world.body import KinematicBody
 from paddysim.world.bullet import (
@@ -73,7 +73,7 @@ class World:
         s0 = float(self.path.pass_start[start_pass] + min(tp["start_along"],
                                                           tp["row_length"] - 0.1))
         start_xy, start_yaw = self.path.point_at(s0), self.path.heading_at(s0)
-        self.start_xy, self.start_yaw = start_xy, start_yaw
+        self.start_xy, self.start_yaw, self._s0 = start_xy, start_yaw, s0
         self.target_speed = float(tp["speed"])
         gps_cfg = tp["gps"]
         gps = RtkGps(stream(seed, "gps"), sigma=gps_cfg["sigma"], rate=gps_cfg["rate"],
@@ -102,6 +102,8 @@ class World:
                                           reflect, overrides))
         self._by_id = {a.actor_id: a for a in self.actors}
         self._yielding = {spec["id"] for spec in d["actors"] if spec.get("yield")}
+        # a trigger context is built each step only where some step waits on one
+        self._triggered = any(st.get("when") for spec in d["actors"] for st in spec["script"])
         self._uid_to_actor = self._uid_lookup()
         cam = d["camera"]
         self.camera_cfg = CameraConfig(width=cam["width"], height=cam["height"],
@@ -123,11 +125,14 @@ class World:
     def _motion(self, spec: dict, rng: np.random.Generator) -> Motion:
         steps: list[tuple] = []
         for st in spec["script"]:
+            if st.get("when"):
+                steps.append(("when", triggers.condition(st["when"], self._along_of)))
             if st["walk_to"] is not None:
                 steps.append(("walk_to", self.to_field(st["walk_to"]), st["speed"] or
                               (0.9 if spec["kind"] == "farmer" else 0.7)))
             elif st["pause"] is not None:
-                steps.append(("hold", st["posture"] or "stand", st["pause"]))
+                hold = "delay" if st.get("delay") else "hold"  # a delay is not counted
+                steps.append((hold, st["posture"] or "stand", st["pause"]))
             elif st["posture"] is not None:
                 steps.append(("hold", st["posture"], st["for"] or 0.0))
             elif st["turn_to"] is not None:
@@ -143,6 +148,11 @@ class World:
         posture = spec["posture"] or "stand"
         return Motion(x, y, self.start_yaw + np.radians(spec["heading"]), steps, rng,
                       posture=posture)
+
+    def _along_of(self, ahead_left: list[float]) -> float:
+        """A scenario point's arc length (m) along the path from the machine's start."""
+        hint = self._s0 + max(float(ahead_left[0]), 0.0)
+        return self.path.project(self.to_field(ahead_left), hint)[0] - self._s0
 
     def _planted_regions(self, start_pass: int, s0: float) -> list[tuple[float, ...]]:
         tp = self.scenario.data["transplanter"]
@@ -176,6 +186,19 @@ class World:
         a = self._by_id.get(actor_id)
         return None if a is None else a.motion.xy
 
+    def _script_done(self, actor_id: int) -> int:
+        a = self._by_id.get(actor_id)
+        return 0 if a is None else a.motion.script_done
+
+    def _trigger_context(self, x0: float, y0: float) -> triggers.TriggerContext:
+        """The read-only state ``when`` steps check, after the machine's move from
+        (x0, y0): time at the end of this step, pose, velocity, path distance."""
+        st = self.machine.state
+        along = self.path.project(st.xy, self.follower.s)[0] - self._s0
+        return triggers.TriggerContext(self.t + self.dt, st.x, st.y, st.yaw,
+                                       (st.x - x0) / self.dt, (st.y - y0) / self.dt, along,
+                                       self._script_done)
+
     def status(self) -> MachineStatus:
         s, cross = self.path.project(self.machine.state.xy, self.follower.s)
         i = min(bisect.bisect_left(self.path.arc_lengths, s), len(self.path.s) - 1)
@@ -189,15 +212,17 @@ class World:
             speed = 0.0
         steer = self.follower.steer(self.machine.est_xy, self.machine.est_yaw,
                                     self.lateral_offset)
-        self.machine.step(self.dt, speed, steer)
         st = self.machine.state
+        x0, y0 = st.x, st.y
+        self.machine.step(self.dt, speed, steer)
+        context = self._trigger_context(x0, y0) if self._triggered else None
         for actor in self.actors:
             if actor.actor_id in self._yielding:
                 before = (actor.motion.x, actor.motion.y)
-                actor.step(self.dt, self._position_of)
+                actor.step(self.dt, self._position_of, context)
                 yielding.apply(actor, before, (st.x, st.y), st.yaw, self.dt)
             else:
-                actor.step(self.dt, self._position_of)
+                actor.step(self.dt, self._position_of, context)
         self.t += self.dt
 
     def sync(self, frustum: Frustum | None = None) -> None:
