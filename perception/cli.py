@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from perception.clitools import run_cli
+from perception.clitools import positive, run_cli
 
 _COMMAND_MODULES = (
     "perception.detector.cli",
@@ -22,6 +22,7 @@ _COMMAND_MODULES = (
 )
 _BENCHMARKS = {
     "detector": "perception.detector.bench",
+    "encoder": "perception.appearance.bench",
     "tracker": "perception.tracking.bench",
     "train": "perception.detector.bench_train",
 }
@@ -43,9 +44,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="detector input: side in px, or WIDTHxHEIGHT (512x384)")
     bench.add_argument("--json", dest="json_out", default=None, help="also write the JSON here")
     bench.add_argument("--repeats", type=int, default=None, help="timed repetitions")
+    bench.add_argument("--crops", type=positive(int), default=None,
+                       help="`bench encoder`: boxes per 640x480 frame (default 3)")
     bench.add_argument("--rounds", type=int, default=None,
-                       help="`bench detector`: rounds of alternated timing (default 5); the "
-                       "ratio's spread is over them")
+                       help="`bench detector`, `bench encoder`: rounds of alternated timing "
+                       "(default 5; the detector's ratio spread is over them)")
     bench.add_argument("--quick", action="store_true",
                        help="`bench detector`: few frames per round, no bf16 (a smoke run)")
     bench.add_argument("--config", default=None,

@@ -30,6 +30,25 @@ DEFAULT_CONFIG: dict[str, Any] = {
 }
 
 
+def resize_crops(image_rgb: np.ndarray, boxes: np.ndarray, input_hw: tuple[int, int] | list[int],
+                 out: np.ndarray | None = None) -> np.ndarray:
+    """``(N, H, W, 3)`` uint8 crops of ``boxes`` (N, 4) x1, y1, x2, y2 px in ``image_rgb``
+    (H_img, W_img, 3) uint8, widened to the input aspect ratio ``W / H`` of ``input_hw``
+    (H, W) px first, as the reference's crop extraction, and resized bilinearly (one
+    ``cv2.resize`` per crop, written straight into the batch); a box wholly outside the
+    image gives zeros. ``out``: a C-contiguous ``(N, H, W, 3)`` uint8 batch to fill (reused
+    between frames), else a new one."""
+    h, w = (int(v) for v in input_hw)
+    if out is None:
+        out = np.zeros((len(boxes), h, w, 3), dtype=np.uint8)
+    for i, win in enumerate(box_slices(image_rgb.shape, boxes, aspect=w / h)):
+        if win is None:
+            out[i] = 0
+        else:
+            cv2.resize(image_rgb[win], (w, h), dst=out[i], interpolation=cv2.INTER_LINEAR)
+    return out
+
+
 def _block(cin: int, cout: int, stride: int) -> nn.Sequential:
     return nn.Sequential(
         nn.Conv2d(cin, cout, 3, stride, 1, bias=False),
@@ -94,14 +113,8 @@ class AppearanceEncoder:
         return (x - self._mean) / self._std
 
     def resize_crops(self, image_rgb: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-        """``(N, H, W, 3)`` uint8 crops of ``boxes`` (x1, y1, x2, y2 px), widened to the
-        input aspect ratio first, as the reference's crop extraction; empty → zeros."""
-        h, w = self.config["input_hw"]
-        out = np.zeros((len(boxes), h, w, 3), dtype=np.uint8)
-        for i, win in enumerate(box_slices(image_rgb.shape, boxes, aspect=w / h)):
-            if win is not None:
-                out[i] = cv2.resize(image_rgb[win], (w, h), interpolation=cv2.INTER_LINEAR)
-        return out
+        """``(N, H, W, 3)`` uint8 crops of ``boxes`` (see :func:`resize_crops`)."""
+        return resize_crops(image_rgb, boxes, self.config["input_hw"])
 
     def embed(self, crops: np.ndarray) -> np.ndarray:
         """``(B, dim)`` float32 descriptors of resized crops ``(B, H, W, 3)`` uint8."""

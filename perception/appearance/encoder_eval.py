@@ -93,9 +93,10 @@ def ms_per_ten(describe, images: list[np.ndarray], boxes: np.ndarray,
 
 
 def evaluate_encoders(crops: str | Path, kinds: list[str], min_gap: int = 2,
-                      threads: int = 1) -> list[dict]:
+                      threads: int = 1, runtime: str = "torch") -> list[dict]:
     """Scores and cost of each encoder kind (``cnn``, ``cnn:FILE``, ``histogram``,
-    ``constant``, ``python:…``) on the crops folder."""
+    ``constant``, ``python:…``) on the crops folder; ``runtime``: the CNN's
+    (``encoder.runtime``)."""
     from perception.build import build_encoder
 
     data = index_crops(crops)
@@ -104,7 +105,8 @@ def evaluate_encoders(crops: str | Path, kinds: list[str], min_gap: int = 2,
     for kind in kinds:
         name, _, weights = kind.partition(":") if kind.startswith("cnn:") else (kind, "", "")
         describe, label = build_encoder({"kind": name, "weights": weights or None,
-                                         "threads": threads, "options": {}})
+                                         "threads": threads, "runtime": runtime,
+                                         "options": {}})
         feats = describe_all(describe, images, boxes)
         norms = np.linalg.norm(feats, axis=1, keepdims=True)
         feats = feats / np.maximum(norms, 1e-12)
@@ -121,7 +123,7 @@ def main(args: argparse.Namespace) -> int:
     if args.min_gap < 0:
         raise InputError(f"--min-gap must be 0 or more, got {args.min_gap}.")
     rows = evaluate_encoders(args.crops, args.encoder or ["cnn", "histogram", "constant"],
-                             args.min_gap, args.threads)
+                             args.min_gap, args.threads, getattr(args, "runtime", "torch"))
     print(f"{'encoder':<40} {'scene rank-1':>12} {'scene mAP':>9} {'all rank-1':>10} "
           f"{'all mAP':>8} {'ms/10':>6}")
     for r in rows:

@@ -23,6 +23,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--min-gap", type=bounded(int, 0), default=2,
                    help="frames between a query and its identity's gallery crops (default 2)")
     p.add_argument("--threads", type=positive(int), default=1)
+    p.add_argument("--runtime", choices=("torch", "onnxruntime"), default="torch",
+                   help="the CNN's runtime (encoder.runtime; default torch)")
     p.add_argument("--json", dest="json_out", default=None)
     p.set_defaults(func=_main)
 

@@ -55,8 +55,13 @@ ENCODER = Group("encoder", "the appearance descriptor of the tracker", {
                     forms=(PLUGIN_FORM,)),
     "weights": Setting("path", None, "CNN weights file; null = the shipped encoder",
                        nullable=True),
-    "threads": Setting("int", 1, "torch threads of the CNN", minimum=1, maximum=256,
-                       nullable=True),
+    "threads": Setting("int", 1, "threads of the CNN (torch's, process-wide; "
+                       "onnxruntime's intra-op threads with that runtime)", minimum=1,
+                       maximum=256, nullable=True),
+    "runtime": Setting("choice", "torch", "cnn only: run the weights in torch or export "
+                       "them to ONNX and run onnxruntime (same descriptors to 1e-4 cosine, "
+                       "faster; see perception bench encoder)",
+                       choices=("torch", "onnxruntime")),
 }, options=True)
 
 _VARIANT = "null = the variant's own default"
