@@ -86,6 +86,18 @@ def dispatch(prog: str, args: argparse.Namespace) -> int:
         return 0
 
 
+def lazy(module: str, name: str = "main") -> Callable[[argparse.Namespace], int]:
+    """A sub-command's ``func`` that imports ``module`` only when the command runs, so
+    that building the parser loads no heavy module."""
+
+    def run(args: argparse.Namespace) -> int:
+        import importlib
+
+        return getattr(importlib.import_module(module), name)(args)
+
+    return run
+
+
 def positive(kind: type) -> Callable[[str], object]:
     """An argparse ``type`` for a number of ``kind`` (int or float) above 0."""
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 
-from perception.clitools import bounded, positive
+from perception.clitools import bounded, lazy, positive
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -26,10 +26,4 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--runtime", choices=("torch", "onnxruntime"), default="torch",
                    help="the CNN's runtime (encoder.runtime; default torch)")
     p.add_argument("--json", dest="json_out", default=None)
-    p.set_defaults(func=_main)
-
-
-def _main(args: argparse.Namespace) -> int:
-    from perception.appearance.encoder_eval import main
-
-    return main(args)
+    p.set_defaults(func=lazy("perception.appearance.encoder_eval"))

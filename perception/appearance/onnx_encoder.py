@@ -25,6 +25,7 @@ from torch import nn
 from perception.appearance.encoder import AppearanceEncoder, resize_crops
 from perception.errors import InputError
 from perception.fileio import atomic_path
+from perception.onnx_session import open_session
 
 INPUT_NAME, OUTPUT_NAME = "crops", "descriptors"
 
@@ -121,22 +122,9 @@ class OnnxAppearanceEncoder:
 
 
 def _open(path: Path, threads: int):
-    try:
-        import onnxruntime as ort
-    except ImportError:
-        raise InputError("encoder.runtime onnxruntime: onnxruntime is not installed: pip "
-                         "install 'paddysim[onnx]' (or onnxruntime), or use encoder.runtime "
-                         "torch.") from None
-    if not path.is_file():
-        raise InputError(f"{path}: no such ONNX appearance-encoder file.")
-    options = ort.SessionOptions()
-    options.intra_op_num_threads = max(1, threads)
-    options.inter_op_num_threads = 1
-    options.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
-    options.add_session_config_entry("session.intra_op.allow_spinning", "0")
-    options.log_severity_level = 3
-    try:
-        return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
-    except Exception as err:  # noqa: BLE001 - onnxruntime raises its own types
-        first = str(err).strip().splitlines()[0][:300] if str(err).strip() else type(err).__name__
-        raise InputError(f"{path}: not a model onnxruntime can load ({first}).") from None
+    return open_session(
+        path, threads, str(path),
+        missing_runtime="encoder.runtime onnxruntime: onnxruntime is not installed: pip "
+                        "install 'paddysim[onnx]' (or onnxruntime), or use encoder.runtime "
+                        "torch.",
+        missing_file=f"{path}: no such ONNX appearance-encoder file.")

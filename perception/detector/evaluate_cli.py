@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from perception.clitools import bounded, fraction, positive
+from perception.clitools import bounded, fraction, lazy, positive
 from perception.detector.defaults import BOX_MERGE
 
 
@@ -29,10 +29,4 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
                    help="the network's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
     p.add_argument("--json", dest="json_out", default=None)
-    p.set_defaults(func=_main)
-
-
-def _main(args: argparse.Namespace) -> int:
-    from perception.detector.evaluate import main
-
-    return main(args)
+    p.set_defaults(func=lazy("perception.detector.evaluate"))

@@ -26,6 +26,7 @@ from perception.detector.input_size import parse_input_size
 from perception.detector.letterbox import letterbox, to_tensor_batch
 from perception.detector.nms import check_box_merge
 from perception.errors import InputError
+from perception.onnx_session import open_session
 
 LAYOUT = ("input (B, 3, H, W) float32 RGB in [0, 1], letterboxed; output (B, N, 5 + C) rows "
           "x1, y1, x2, y2, objectness, class probabilities in input pixels")
@@ -90,25 +91,11 @@ class OnnxDetector:
 
 
 def _open(path: Path, threads: int):
-    try:
-        import onnxruntime as ort
-    except ImportError:
-        raise InputError(f"detector.kind onnx:{path}: needs onnxruntime, which is not "
-                         "installed: pip install 'paddysim[onnx]' (or onnxruntime)") from None
-    if not path.is_file():
-        raise InputError(f"detector.kind onnx:{path}: no such file")
-    options = ort.SessionOptions()
-    options.intra_op_num_threads = max(1, threads)
-    options.inter_op_num_threads = 1
-    # no busy-waiting between frames: the simulator and the tracker share these cores
-    options.add_session_config_entry("session.intra_op.allow_spinning", "0")
-    options.log_severity_level = 3
-    try:
-        return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
-    except Exception as err:  # noqa: BLE001 - onnxruntime raises its own types
-        first = str(err).strip().splitlines()[0][:300] if str(err).strip() else type(err).__name__
-        raise InputError(f"detector.kind onnx:{path}: not a model onnxruntime can load "
-                         f"({first})") from None
+    return open_session(
+        path, threads, f"detector.kind onnx:{path}",
+        missing_runtime=f"detector.kind onnx:{path}: needs onnxruntime, which is not "
+                        "installed: pip install 'paddysim[onnx]' (or onnxruntime)",
+        missing_file=f"detector.kind onnx:{path}: no such file")
 
 
 def _input_size(shape: list, meta: dict, det: OnnxDetector) -> tuple[int, int]:
