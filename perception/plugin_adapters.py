@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from perception import CLASS_NAMES  # the detector's classes, by model index from 0
 from perception.errors import PluginError
 from perception.tracking.track import TrackOutput
 
-CLASS_NAMES = ("person", "water_buffalo")  # the detector's classes, by model index from 0
 DET_COLUMNS = ("x1", "y1", "x2", "y2", "score", "class_id")
 _CLASSES_TEXT = ", ".join(f"{i} {n}" for i, n in enumerate(CLASS_NAMES))
 _DET_LAYOUT = "(N, 6) x1, y1, x2, y2 (px), score in [0, 1], class_id (" + _CLASSES_TEXT + ")"
-MAX_TRACK_ID = 2 ** 53  # ids above are not exact as the float of a MOTChallenge reader
+MAX_TRACK_ID = 2 ** 53  # a plug-in's ids are read as floats (_whole): exact below this
 
 
 def _numeric_array(out: object) -> np.ndarray | None:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 from perception.clitools import fraction, positive
 from perception.errors import InputError
-from perception.fileio import check_out_dir, staged_dir, write_text_atomic
+from perception.fileio import check_out_dir, staged_dir
 
 if TYPE_CHECKING:
     import cv2
@@ -153,7 +153,8 @@ def _track(args: argparse.Namespace, cap: cv2.VideoCapture, stack, stage: Path) 
 
 
 def _write(path: Path, lines: list[str]) -> None:
-    write_text_atomic(path, "\n".join(lines) + ("\n" if lines else ""))
+    """``lines`` into ``path`` inside the staging folder (moved into place whole)."""
+    path.write_text("\n".join(lines) + ("\n" if lines else ""), encoding="utf-8")
 
 
 __all__ = ["main", "register"]

@@ -46,6 +46,13 @@ PEM = Group("pem", "the perception error model of obs='pem' (env key perception.
                    nullable=True),
 })
 
+# the perception settings of obs="tracks" (paddysim.loop.pipeline.SCHEMA, checked by
+# paddysim.envs.paddy_avoid.env_perception_config) and "pem", the PEM file; the detector
+# defaults to the noisy oracle when the shipped YOLO weights are missing
+ENV_PERCEPTION = Setting("mapping", None, "perception settings of obs='tracks' "
+                         "(`paddysim settings detector|tracker|encoder|oracle`) and pem, the "
+                         "PEM file of obs='pem'", nullable=True)
+
 ENV = Group("env", "the PaddyAvoid environment (gymnasium.make kwargs or its config)", {
     "scenario": Setting("str", "crossing_farmer", "a shipped scenario name, a family or the "
                         "path of a scenario file"),
@@ -69,6 +76,7 @@ ENV = Group("env", "the PaddyAvoid environment (gymnasium.make kwargs or its con
                           minimum=32, maximum=4096),
     "reflections": Setting("bool", None, "null = the scenario's; false renders faster",
                            nullable=True),
+    "perception": ENV_PERCEPTION,
 }, groups={
     "collision": Group("collision", "when a contact counts", {
         "safety_radius": _f(0.2, "distance between the bodies", 0.0, 5.0, "m"),
@@ -91,13 +99,6 @@ ENV = Group("env", "the PaddyAvoid environment (gymnasium.make kwargs or its con
         "speed": _f(1.0, "their speed", 0.05, 3.0, "m/s"),
     }),
 })
-# the perception settings of obs="tracks" (paddysim.loop.pipeline.SCHEMA, checked by
-# paddysim.envs.paddy_avoid.env_perception_config) and "pem", the PEM file; the detector
-# defaults to the noisy oracle when the shipped YOLO weights are missing
-ENV_PERCEPTION = Setting("mapping", None, "perception settings of obs='tracks' "
-                         "(`paddysim settings detector|tracker|encoder|oracle`) and pem, the "
-                         "PEM file of obs='pem'", nullable=True)
-ENV = Group(ENV.name, ENV.doc, {**ENV.settings, "perception": ENV_PERCEPTION}, ENV.groups)
 
 
 def default_config() -> dict:

@@ -24,7 +24,7 @@ from paddysim.loop import video
 from paddysim.loop.sources import FrameSource, WorldSource
 from paddysim.loop.stage import FrameResult, as_stage
 from paddysim.scenario import Scenario
-from paddysim.util.fileio import check_out_dir, staged_dir, write_json_atomic, write_text_atomic
+from paddysim.util.fileio import check_out_dir, staged_dir
 from perception.errors import InputError
 from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
 from perception.mot_io import detection_lines, gt_line, track_lines
@@ -109,7 +109,8 @@ def _run_into(out: Path, scenario: Scenario, options: RunOptions, stage, percept
     n_frames = frame_count(scenario, options)
     source = source if source is not None else WorldSource(scenario)
     n_frames = source.frame_limit(n_frames)
-    write_text_atomic(out / "scenario.yaml", scenario.to_yaml())
+    # plain writes: the whole staging folder is moved into place only when complete
+    (out / "scenario.yaml").write_text(scenario.to_yaml(), encoding="utf-8")
     gt_lines: list[str] = []
     settings = getattr(perception, "settings", None)  # the perception settings, when known
     writers = {name: open(out / name, "w", encoding="utf-8")  # noqa: SIM115
@@ -170,7 +171,7 @@ def _run_into(out: Path, scenario: Scenario, options: RunOptions, stage, percept
         if options.plots:
             report["plots"] = write_plots(recorder, out, options.min_visibility,
                                           options.min_height)
-    write_json_atomic(out / "report.json", report)
+    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
     return report
 
 

@@ -13,14 +13,9 @@ from typing import Any
 
 from perception.errors import InputError
 from perception.settings import Group, Setting
-from perception.yamlio import SafeLoader12, dotted_path, parse_yaml
+from perception.yamlio import dotted_path, parse_yaml
 
 Number = (int, float)
-
-ScenarioLoader = SafeLoader12
-"""The scenario files' YAML loader: safe, YAML 1.2 floats (``1e3`` is a number), nesting
-bounded (see :mod:`perception.yamlio`)."""
-
 
 @dataclass(frozen=True)
 class Field:

@@ -9,26 +9,22 @@ belongs.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable
 
 from perception.build import set_dotted
 from perception.errors import InputError
 from perception.settings import Group, check_dotted
 
-# YAML 1.2 core-schema floats that YAML 1.1 (PyYAML) reads as strings: 1e3, -2E-4, .5e1
-_FLOAT_1_2 = re.compile(r"[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)")
-
 
 def parse_value(text: str):
-    """One ``--set`` value (see the module doc)."""
+    """One ``--set`` value (see the module doc), read by the project's YAML loader
+    (:class:`perception.yamlio.SafeLoader12`)."""
     import yaml
 
-    stripped = str(text).strip()
-    if _FLOAT_1_2.fullmatch(stripped):
-        return float(stripped)
+    from perception.yamlio import SafeLoader12
+
     try:
-        return yaml.safe_load(stripped)
+        return yaml.load(str(text).strip(), Loader=SafeLoader12)  # noqa: S506 - a safe loader
     except yaml.YAMLError:
         return text
 

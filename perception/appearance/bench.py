@@ -25,13 +25,13 @@ import os
 import platform
 import statistics
 import sys
-import time
 from collections.abc import Callable
 
 import numpy as np
 
 from perception.errors import InputError
 from perception.fileio import write_text_atomic
+from perception.timing import alternating, warm_up
 
 GOAL_MS_PER_FRAME = 2.0
 HEIGHTS_PX = (24.0, 44.0, 90.0)
@@ -68,12 +68,6 @@ def _cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
-def _ms(call: Callable[[], object]) -> float:
-    t0 = time.perf_counter()
-    call()
-    return (time.perf_counter() - t0) * 1e3
-
-
 def measure(crops: int = DEFAULT_CROPS, rounds: int = DEFAULT_ROUNDS,
             repeats: int = DEFAULT_REPEATS, threads: int = 1,
             weights: str | os.PathLike | None = None) -> dict:
@@ -100,14 +94,13 @@ def measure(crops: int = DEFAULT_CROPS, rounds: int = DEFAULT_ROUNDS,
         note = str(err)
     frame, boxes = bench_frame(crops)
     times: dict[str, list[float]] = {k: [] for k in runtimes}
-    order = list(runtimes)
-    for _ in range(WARMUP):
-        for name in order:
-            runtimes[name](frame, boxes)
-    for r in range(rounds):
-        for _ in range(repeats):
-            for name in order if r % 2 == 0 else order[::-1]:
-                times[name].append(_ms(lambda name=name: runtimes[name](frame, boxes)))
+    calls = {name: (lambda enc=enc: enc(frame, boxes)) for name, enc in runtimes.items()}
+    warm_up(list(calls.values()), WARMUP)
+    for r in range(rounds):  # each round in the other order, so neither always goes first
+        order = list(calls) if r % 2 == 0 else list(calls)[::-1]
+        for name, samples in zip(order, alternating([calls[n] for n in order], repeats),
+                                 strict=True):
+            times[name] += samples
     ms = {k: round(statistics.median(v), 3) for k, v in times.items()}
     crops_arr = torch_enc.resize_crops(frame, boxes)
     x = torch_enc.preprocess(crops_arr)
@@ -118,7 +111,7 @@ def measure(crops: int = DEFAULT_CROPS, rounds: int = DEFAULT_ROUNDS,
 
     split = {"crop_resize": lambda: torch_enc.resize_crops(frame, boxes),
              "preprocess": lambda: torch_enc.preprocess(crops_arr), "network": network}
-    split_ms = {k: round(statistics.median([_ms(f) for _ in range(rounds * repeats)]), 3)
+    split_ms = {k: round(statistics.median(alternating([f], rounds * repeats)[0]), 3)
                 for k, f in split.items()}
     out = {
         "ms_per_frame": {"torch": ms["torch"], "onnxruntime": ms.get("onnxruntime")},

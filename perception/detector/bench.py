@@ -41,7 +41,6 @@ import argparse
 import contextlib
 import json
 import statistics
-import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -57,6 +56,7 @@ from perception.detector.model import YOLOv3, build_model
 from perception.detector.weights import load_weights
 from perception.errors import InputError
 from perception.fileio import write_text_atomic
+from perception.timing import alternating, warm_up
 
 PAIRS = {"full": ("yolov3-paddy", "yolov3"), "lite": ("yolov3-paddy-lite", "yolov3-lite")}
 #: The capacity lever, timed in alternation with the lite model it widens.
@@ -117,9 +117,7 @@ def _runner(model: YOLOv3, size: tuple[int, int], bf16: bool = False) -> Run:
 
 
 def _warm(runs: list[Run]) -> None:
-    for run in runs:
-        for _ in range(WARMUP):
-            run()
+    warm_up(runs, WARMUP)
 
 
 def _time_rounds(runs: list[Run], repeats: int, warm: bool = True) -> list[list[float]]:
@@ -127,13 +125,7 @@ def _time_rounds(runs: list[Run], repeats: int, warm: bool = True) -> list[list[
     after a warm-up (unless ``warm`` is False: they are warm already)."""
     if warm:
         _warm(runs)
-    samples: list[list[float]] = [[] for _ in runs]
-    for _ in range(repeats):
-        for i, run in enumerate(runs):
-            t0 = time.perf_counter()
-            run()
-            samples[i].append((time.perf_counter() - t0) * 1000.0)
-    return samples
+    return alternating(runs, repeats)
 
 
 def _time_pair(runs: list[Run], repeats: int) -> list[float]:

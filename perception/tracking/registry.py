@@ -32,6 +32,7 @@ from dataclasses import fields
 import numpy as np
 
 from perception.errors import InputError, PluginError
+from perception.plugin_adapters import normalise_tracks
 from perception.plugins import build_plugin, is_plugin, plugin_name
 from perception.tracking.track import TrackOutput
 
@@ -168,8 +169,6 @@ class TrackerAdapter:
         self.frame += 1
         if not self.plugin:
             return self.tracker.update(boxes, features, image, **extra)  # type: ignore[attr-defined]
-        from perception.plugin_adapters import normalise_tracks
-
         try:
             out = self.tracker.update(boxes, features, image, **extra)  # type: ignore[attr-defined]
         except Exception as err:  # noqa: BLE001 - the plug-in's own failure, named

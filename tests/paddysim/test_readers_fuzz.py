@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from cli_checks import refused
 
 from paddysim.cli import main
 from paddysim.pem.model import DEFAULT_FILE
@@ -22,15 +23,6 @@ from paddysim.scenario import load_scenario
 from perception.yamlio import parse_yaml
 
 SCENARIO = "crossing_farmer"
-
-
-def refused(capsys, code: int, *words: str) -> str:
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert "Traceback" not in err, err
-    for word in words:
-        assert word in err, (word, err)
-    return err
 
 
 # ---------------------------------------------------------------- scenario YAML

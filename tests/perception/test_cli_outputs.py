@@ -8,10 +8,6 @@ import os
 import signal
 from pathlib import Path
 
-import numpy as np
-import pytest
-
-from perception import annotate
 from perception.cli import main as perception_main
 from perception.clitools import run_cli
 from perception.fileio import staged_dir
@@ -19,16 +15,6 @@ from perception.fileio import staged_dir
 DETECTOR = ("import numpy as np\nclass D:\n    def detect(self, image):\n"
             "        return np.array([[4, 4, 20, 28, 0.9, 0]])\n"
             "def make(config):\n    return D()\n")
-
-
-@pytest.fixture(scope="module")
-def video(tmp_path_factory) -> Path:
-    path = tmp_path_factory.mktemp("video") / "three.mp4"
-    writer = annotate.VideoWriter(path, 10.0)
-    for k in range(3):
-        writer.write(np.full((32, 32, 3), 40 * k, np.uint8))
-    writer.close()
-    return path
 
 
 def _track_video(tmp_path: Path, video: Path, out: Path, *flags: str) -> int:

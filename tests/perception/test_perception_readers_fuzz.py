@@ -14,21 +14,13 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from cli_checks import refused
 
 from perception.cli import main
 from perception.mot_io import read_detections, read_gt
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED_WEIGHTS = ROOT / "assets" / "models" / "yolov3-lite.pt"
-
-
-def refused(capsys, code: int, *words: str) -> str:
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert "Traceback" not in err, err
-    for word in words:
-        assert word in err, (word, err)
-    return err
 
 
 # ---------------------------------------------------------------- perception track --dets

@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from perception import annotate
 from perception.cli import main as perception_main
 from perception.plugin_adapters import check_detections, normalise_tracks
 from perception.tracking.registry import PluginError
@@ -85,16 +84,6 @@ TRACKER_CASES = [
     ("42", "returned int"),
     ("[object()]", "object items"),
 ]
-
-
-@pytest.fixture(scope="module")
-def video(tmp_path_factory) -> Path:
-    path = tmp_path_factory.mktemp("video") / "three.mp4"
-    writer = annotate.VideoWriter(path, 10.0)
-    for k in range(3):
-        writer.write(np.full((32, 32, 3), 40 * k, np.uint8))
-    writer.close()
-    return path
 
 
 def _plugin(tmp_path: Path, method: str, bad: str, good: str) -> Path:

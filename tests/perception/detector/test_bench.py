@@ -9,7 +9,7 @@ from types import SimpleNamespace
 import pytest
 import torch
 
-from perception import assets
+from perception import assets, timing
 from perception.cli import main
 from perception.detector import bench
 from perception.detector.model import build_model
@@ -37,7 +37,7 @@ class FakeClock:
 
 def test_time_pairs_alternates_and_reports_the_spread(monkeypatch) -> None:
     clock = FakeClock()
-    monkeypatch.setattr(bench.time, "perf_counter", clock)
+    monkeypatch.setattr(timing.time, "perf_counter", clock)  # the benchmark clock
     pairs = {"full": (clock.run("fi", 0.010), clock.run("fs", 0.013)),
              "lite": (clock.run("li", 0.002), clock.run("ls", 0.003))}
     out = bench.time_pairs(pairs, rounds=3, repeats={"full": 2, "lite": 1})
@@ -89,7 +89,7 @@ def test_benchmark_json_layout(monkeypatch) -> None:
     """The whole report's layout on fake networks of known cost (the improved 1.0 ms, the
     standard 1.3 ms a frame); the slow test below times the real ones."""
     clock = FakeClock()
-    monkeypatch.setattr(bench.time, "perf_counter", clock)
+    monkeypatch.setattr(timing.time, "perf_counter", clock)  # the benchmark clock
     cost = {"yolov3-paddy": 0.010, "yolov3": 0.013, "yolov3-paddy-lite": 0.001,
             "yolov3-lite": 0.0013, "yolov3-paddy-lite-wide": 0.0015}
     built: list[tuple[str, str]] = []
