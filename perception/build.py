@@ -43,7 +43,7 @@ from perception.stack import Describe, Detect, PerceptionStack
 from perception.tracking.registry import build_tracker, uses_appearance
 
 ONNX_PREFIX = "onnx:"
-RUNTIMES = ("torch", "onnxruntime")
+RUNTIMES = ("torch", "onnxruntime", "auto")
 T = TypeVar("T")
 # Variant settings (perception.tracking.registry); None = the variant's own default (see
 # the tracker group of perception.settings.groups)
@@ -109,20 +109,18 @@ def build_detector(cfg: dict) -> Detect:
         if not weights.is_file():
             raise InputError(f"{weights}: no detector weights there; give --weights FILE, "
                              "run `make models`, or use --detector oracle")
-        runtime, precision = cfg.get("runtime", "torch"), str(cfg.get("precision", "fp32"))
-        if runtime not in RUNTIMES:
-            raise InputError(f"detector.runtime: {runtime!r} is not one of {', '.join(RUNTIMES)}")
+        precision, device = str(cfg.get("precision", "fp32")), str(cfg.get("device", "cpu"))
+        runtime = detector_runtime(cfg.get("runtime", "torch"), precision, device)
         size = cfg.get("input_size")
         size = None if size is None else parse_input_size(size, "detector.input_size")
-        device = str(cfg.get("device", "cpu"))
         if runtime == "onnxruntime":
             if device != "cpu":
                 raise InputError("detector.runtime onnxruntime: runs on the CPU only; "
                                  f"detector.device is {device!r}")
-            if precision != "fp32":
-                raise InputError("detector.runtime onnxruntime: runs fp32 only; "
-                                 f"detector.precision is {precision!r}")
-            return _exported(weights, cfg, size).detect
+            return onnx_yolo(weights, cfg, precision, size).detect
+        if precision == "int8":
+            raise InputError("detector.precision int8: runs under onnxruntime only; "
+                             "detector.runtime is torch (use onnxruntime or auto)")
         device = check_device(device, "detector.device")
         precision = check_precision(precision, "detector.precision", device)
         shape = {} if size is None else {"input_size": size[0], "input_height": size[1]}
@@ -143,6 +141,33 @@ def build_detector(cfg: dict) -> Detect:
                                plugin_name(kind)).detect
     raise InputError(f"detector.kind: {kind!r} is not one of yolo, oracle, onnx:FILE.onnx, "
                      "python:MODULE_OR_FILE.py:FACTORY")
+
+
+def onnxruntime_installed() -> bool:
+    """Whether onnxruntime and onnx (the export) can be imported here."""
+    import importlib.util
+
+    return all(importlib.util.find_spec(m) is not None for m in ("onnxruntime", "onnx"))
+
+
+def detector_runtime(runtime: str, precision: str = "fp32", device: str = "cpu") -> str:
+    """The runtime ``detector.runtime`` means here: ``auto`` is onnxruntime where it is
+    installed and the network runs on the CPU in fp32 or int8, else torch."""
+    if runtime not in RUNTIMES:
+        raise InputError(f"detector.runtime: {runtime!r} is not one of {', '.join(RUNTIMES)}")
+    if runtime != "auto":
+        return runtime
+    usable = device == "cpu" and precision in ("fp32", "int8") and onnxruntime_installed()
+    return "onnxruntime" if usable else "torch"
+
+
+def encoder_runtime(runtime: str) -> str:
+    """The runtime ``encoder.runtime`` means here (``auto``: onnxruntime where installed)."""
+    if runtime not in RUNTIMES:
+        raise InputError(f"encoder.runtime: {runtime!r} is not one of {', '.join(RUNTIMES)}")
+    if runtime != "auto":
+        return runtime
+    return "onnxruntime" if onnxruntime_installed() else "torch"
 
 
 _EXPORTED: dict[tuple, bytes] = {}  # (weights file, mtime, bytes, what) -> its ONNX
@@ -180,6 +205,39 @@ def _exported(weights: Path, cfg: dict, size: tuple[int, int] | None = None):
                                   box_merge=_box_merge(cfg)))
 
 
+def onnx_yolo(weights: Path, cfg: dict, precision: str = "fp32",
+              size: tuple[int, int] | None = None):
+    """The ``OnnxDetector`` of YOLO ``weights`` under onnxruntime: exported once per
+    process (fp32), or the int8 model made from them. ``cfg`` holds ``conf_threshold``,
+    ``nms_iou``, ``threads`` and ``box_merge``."""
+    if precision == "int8":
+        return _int8(weights, cfg, size)
+    if precision != "fp32":
+        raise InputError("detector.runtime onnxruntime: runs fp32 or int8; "
+                         f"detector.precision is {precision!r}")
+    return _exported(weights, cfg, size)
+
+
+def _int8(weights: Path, cfg: dict, size: tuple[int, int] | None):
+    """The int8 model made from ``weights`` (``NAME-int8.onnx`` beside it, see
+    :mod:`perception.detector.quantize`), opened by onnxruntime."""
+    from perception.detector.onnx_detector import OnnxDetector
+    from perception.detector.quantize import check_source, int8_path
+
+    path = int8_path(weights)
+    if not path.is_file():
+        raise InputError(f"detector.precision int8: no int8 model of {weights} at {path}; make "
+                         f"it with: perception export onnx --weights {weights} --out {path} "
+                         "--int8 --calibrate DATA (a paddysim dataset folder)")
+    det = OnnxDetector(path, conf_threshold=cfg["conf_threshold"], nms_iou=cfg["nms_iou"],
+                       threads=cfg.get("threads") or 1, box_merge=_box_merge(cfg))
+    check_source(path, det.metadata, weights, "detector.precision int8")
+    if size is not None and size != (det.input_size, det.input_height):
+        raise InputError(f"detector.input_size: the int8 model {path} takes "
+                         f"{det.input_size}x{det.input_height}, not {size[0]}x{size[1]}")
+    return det
+
+
 def build_encoder(cfg: dict) -> tuple[Describe | None, str]:
     """(describe, its name) for the ``encoder.*`` settings; describe None = constant.
 
@@ -206,9 +264,7 @@ def build_encoder(cfg: dict) -> tuple[Describe | None, str]:
                          "constant, python:MODULE_OR_FILE.py:FACTORY")
     if not weights.is_file():
         raise InputError(f"{weights}: no appearance-encoder weights there")
-    runtime = cfg.get("runtime", "torch")
-    if runtime not in RUNTIMES:
-        raise InputError(f"encoder.runtime: {runtime!r} is not one of {', '.join(RUNTIMES)}")
+    runtime = encoder_runtime(cfg.get("runtime", "torch"))
     from perception.tracking import AppearanceEncoder
 
     threads = cfg.get("threads", 1)

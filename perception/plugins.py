@@ -7,9 +7,11 @@ file (loaded under a private module name, so two files of the same name do not c
 (``detect``, ``update`` or ``encode``). A plug-in may declare the schema of its
 ``options`` (``OPTIONS``, beside the factory: a mapping ``name -> Setting`` or a
 :class:`~perception.settings.Group`); they are checked right after the import, with its
-defaults filled in. Every failure (no such module or file, an import
-that raises, no such factory, a factory that raises or returns the wrong thing) is an
-:class:`~perception.errors.InputError` that names the spec and the setting it came from.
+defaults filled in. :func:`plugin_record` is what a run records of a plug-in (its name,
+the fingerprint of its file, its checked options). Every failure (no such module or file,
+an import that raises, no such factory, a factory that raises or returns the wrong thing)
+is an :class:`~perception.errors.InputError` that names the spec and the setting it came
+from.
 See ``docs/plugins.md``.
 """
 
@@ -26,6 +28,7 @@ from perception.errors import InputError
 from perception.settings.core import Group, Setting, validate
 
 PREFIX = "python:"
+ONNX_PREFIX = "onnx:"  # an ONNX detector file: recorded like a plug-in
 
 
 def is_plugin(kind: object) -> bool:
@@ -133,3 +136,73 @@ def build_plugin(spec: str, config: dict, where: str, method: str) -> object:
 def plugin_name(spec: str) -> str:
     """A short name for reports: ``python:pkg.mod:make`` → ``pkg.mod:make``."""
     return spec[len(PREFIX):] if spec.startswith(PREFIX) else spec
+
+
+def fingerprint(path: str | Path) -> str:
+    """The first 16 hex digits of the sha256 of a file's bytes: which plug-in file (or ONNX
+    model) a run used, whatever its path; equal bytes, equal fingerprint."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()[:16]
+
+
+def _module_file(target: str) -> Path | None:
+    """The file of an imported plug-in module (``target`` as in the spec)."""
+    if target.endswith(".py"):
+        return Path(target).expanduser().resolve()
+    origin = getattr(sys.modules.get(target), "__file__", None)
+    return Path(origin).resolve() if origin else None
+
+
+def plugin_record(spec: str, config: dict, where: str) -> dict:
+    """What a run records of the plug-in ``spec`` (``python:…`` or ``onnx:FILE``) given
+    its group's settings ``config`` (``where``: the setting, e.g. ``detector.kind``):
+
+    - ``spec``: as given;
+    - ``name``: the module or file name and the factory (``my_det.py:make``,
+      ``pkg.dets:make``), or the ONNX file's name: the same on every machine;
+    - ``file``: the resolved path of the module file or ONNX model (None if unknown);
+    - ``sha256``: :func:`fingerprint` of that file (None if unknown);
+    - ``options`` (Python plug-ins): the ``options`` the factory gets, checked against its
+      ``OPTIONS`` with the defaults filled in.
+
+    A Python plug-in is imported (once per process, as when it is built), so a plug-in that
+    does not load, or options that do not fit its ``OPTIONS``, are the InputError the build
+    would raise."""
+    if spec.startswith(ONNX_PREFIX):
+        path = Path(spec[len(ONNX_PREFIX):]).expanduser().resolve()
+        return {"spec": spec, "name": path.name, "file": str(path),
+                "sha256": fingerprint(path) if path.is_file() else None}
+    target, factory_name = split_spec(spec, where)
+    factory = load_factory(spec, where)
+    options = check_options(spec, factory, config, where).get("options") or {}
+    file = _module_file(target)
+    shown = Path(target).name if target.endswith(".py") else target
+    return {"spec": spec, "name": f"{shown}:{factory_name}",
+            "file": str(file) if file is not None else None,
+            "sha256": fingerprint(file) if file is not None and file.is_file() else None,
+            "options": options}
+
+
+def with_plugin_record(group: str, config: dict) -> dict:
+    """A JSON copy of the ``group`` settings ``config`` (``detector``, ``encoder``,
+    ``tracker``) with ``plugin`` (:func:`plugin_record`) added when its kind is a plug-in
+    (``python:…``, or ``onnx:FILE`` for the detector)."""
+    import json
+
+    out = json.loads(json.dumps(config, default=str))
+    kind = out.get("kind")
+    onnx = group == "detector" and isinstance(kind, str) and kind.startswith(ONNX_PREFIX)
+    if is_plugin(kind) or onnx:
+        out["plugin"] = json.loads(json.dumps(plugin_record(kind, config, f"{group}.kind"),
+                                              default=str))
+    return out
+
+
+def stack_label(record: dict) -> str:
+    """One text for a plug-in record, to group runs by: ``name@sha256`` (the file's
+    fingerprint, so an edited file is another stack)."""
+    sha = record.get("sha256")
+    return f"{record.get('name', '')}@{sha}" if sha else str(record.get("name", ""))

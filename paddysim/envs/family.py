@@ -1,116 +1,90 @@
-"""A randomised scenario family for training: ``encounters:train`` and ``encounters:heldout``.
+"""Scenario families as env scenarios: ``NAME:SPLIT`` (``encounters:train``,
+``encounters:heldout``) draws a fresh member every episode from the family's split.
 
-Each episode draws a fresh scenario from templates, from the episode's seeded generator:
-one or two actors, each from a template (coordinates ``[ahead, left]`` m from the machine's
-start; the machine drives ahead at 0.7 m/s):
-
-- ``head_on``: a farmer walks towards the machine along its lane and past it;
-- ``crossing``: a farmer crosses the lane, after an optional pause;
-- ``worker``: a farmer squats or bends in the lane for a while, then walks out of it;
-- ``buffalo_crossing``: a water buffalo crosses the lane;
-- ``grazing``: a buffalo grazes beside the lane.
-
-Start points, goals, speeds, pauses and postures are drawn from ranges; every actor yields
-(``yield: true``: it does not walk into the machine). The family's seeds are split: a seed
-``v`` belongs to the held-out set when ``v % HELDOUT_EVERY == 0`` and to the training set
-otherwise, so an env on ``encounters:train`` never draws a held-out scenario and one on
-``encounters:heldout`` draws only those.
+The families are YAML (``scenarios/families/NAME.yaml``, read by
+:mod:`paddysim.scenario.family`); this module maps the env's names onto them. The shipped
+``encounters`` family (one or two farmers or buffaloes from weighted templates, every
+actor yielding) declares its split in its file: a seed ``v`` is held out when
+``v % HELDOUT_EVERY == 0`` and a training seed otherwise, so an env on
+``encounters:train`` never draws a held-out scenario and one on ``encounters:heldout``
+draws only those. Any family file with ``family.splits`` works the same way, by shipped
+name or path (``my/family.yaml:train``).
 """
 
 from __future__ import annotations
 
-import numpy as np
+import os
+from pathlib import Path
 
 from paddysim.scenario import Scenario
-from paddysim.scenario.schema import validate
-from perception.errors import InputError
+from paddysim.scenario.family import Family, is_family
+from paddysim.scenario.loader import (
+    FAMILIES_DIR,
+    families,
+    load_family,
+    read_document,
+    resolve_path,
+)
 
-FAMILIES = ("encounters",)
-SPLITS = ("train", "heldout")
-HELDOUT_EVERY = 5
-_BASE = {"description": "randomised encounters (paddysim.envs.family)", "duration": 60.0,
-         "transplanter": {"speed": 0.7, "start_pass": 8, "start_along": 6.0}}
+SPLITS = ("train", "heldout")  # encounters' splits
+HELDOUT_EVERY = 5  # encounters' family.modulo (a test holds the two together)
+DEFAULT = "encounters"  # the family of split_seed's callers that name none
+_CACHE: dict[tuple[str, int, int], Family] = {}
+
+
+def __getattr__(name: str):
+    if name == "FAMILIES":  # the shipped families that declare splits, read when asked
+        return tuple(n for n in families() if _family(n).splits)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _family(name: str) -> Family:
+    """The family of a shipped name or file, parsed once per file version."""
+    shipped = FAMILIES_DIR / f"{name}.yaml"  # no directory listing on each episode's draw
+    path = shipped if "/" not in name and shipped.is_file() else resolve_path(name)
+    stat = os.stat(path)
+    key = (str(Path(path).resolve()), stat.st_mtime_ns, stat.st_size)
+    if key not in _CACHE:
+        _CACHE[key] = load_family(str(path))
+    return _CACHE[key]
+
+
+def _is_family_name(name: str) -> bool:
+    if name in families():
+        return True
+    path = Path(name)
+    return path.suffix in (".yaml", ".yml") and path.is_file() and \
+        is_family(read_document(path)[0])
 
 
 def parse(name: str) -> tuple[str, str] | None:
     """``"encounters:train"`` → ("encounters", "train"); None for anything else; a known
-    family with a bad split is an InputError."""
-    family, sep, split = name.partition(":")
-    if family not in FAMILIES or not sep:
+    family with a split it does not declare is an InputError."""
+    family, sep, split = name.rpartition(":")
+    if not sep or not family or not _is_family_name(family):
         return None
-    if split not in SPLITS:
-        raise InputError(f"scenario {name!r}: the split must be one of {', '.join(SPLITS)}")
+    _family(family).check_split(split)
     return family, split
 
 
-def split_seed(seed: int, split: str) -> int:
-    """The seed of ``split`` that ``seed`` maps to (itself when it already belongs)."""
-    if split == "heldout":
-        return seed - seed % HELDOUT_EVERY
-    return seed + 1 if seed % HELDOUT_EVERY == 0 else seed
+def split_seed(seed: int, split: str, name: str = DEFAULT) -> int:
+    """The seed of ``split`` that ``seed`` maps to (itself when it already belongs) in
+    family ``name`` (a family name, or ``NAME:SPLIT``)."""
+    return _family(_strip(name)).split_seed(seed, split)
 
 
 def base_scenario(name: str) -> Scenario:
     """The family's settings without actors (camera, time step, machine)."""
-    return Scenario(name, name, validate(dict(_BASE, actors=[]), name, {}))
-
-
-def _side(rng: np.random.Generator) -> float:
-    return 1.0 if rng.random() < 0.5 else -1.0
-
-
-def _crosser(rng: np.random.Generator, kind: str, ahead: tuple[float, float],
-             side: tuple[float, float], max_pause: float, speed: tuple[float, float]) -> dict:
-    """An actor that starts ``side`` m to one side, ``ahead`` m in front, waits up to
-    ``max_pause`` s, then crosses the lane to the other side (the draws in this order)."""
-    u = rng.uniform
-    x, s = u(*ahead), _side(rng)
-    return {"kind": kind, "start": [x, s * u(*side)], "heading": -90.0 * s,
-            "script": [{"pause": u(0.0, max_pause)},
-                       {"walk_to": [x + rng.normal(0.0, 1.0), -s * u(*side)],
-                        "speed": u(*speed)}]}
-
-
-def _actor(kind: str, rng: np.random.Generator) -> dict:
-    u = rng.uniform
-    if kind == "head_on":
-        x, y = u(10.0, 18.0), rng.normal(0.0, 0.3)
-        return {"kind": "farmer", "start": [x, y], "heading": 180.0,
-                "script": [{"pause": u(0.0, 6.0)},
-                           {"walk_to": [u(-6.0, -3.0), y + rng.normal(0.0, 0.2)],
-                            "speed": u(0.5, 1.0)}]}
-    if kind == "crossing":
-        return _crosser(rng, "farmer", (5.0, 16.0), (4.0, 7.0), 8.0, (0.6, 1.1))
-    if kind == "worker":
-        x, s = u(6.0, 16.0), _side(rng)
-        posture = "squat" if rng.random() < 0.5 else "bend"
-        return {"kind": "farmer", "start": [x, rng.normal(0.0, 0.4)], "heading": 90.0 * s,
-                "posture": posture,
-                "script": [{"posture": posture, "for": u(3.0, 12.0)},
-                           {"walk_to": [x + rng.normal(0.0, 0.5), s * u(3.0, 5.0)],
-                            "speed": u(0.5, 0.9)}]}
-    if kind == "buffalo_crossing":
-        return _crosser(rng, "buffalo", (8.0, 18.0), (5.0, 8.0), 6.0, (0.4, 0.8))
-    # grazing
-    return {"kind": "buffalo", "start": [u(6.0, 18.0), _side(rng) * u(2.8, 5.0)],
-            "heading": u(0.0, 360.0), "posture": "graze",
-            "script": [{"posture": "graze", "for": 600.0}]}
-
-
-TEMPLATES = ("head_on", "crossing", "worker", "buffalo_crossing", "grazing")
-WEIGHTS = (0.3, 0.25, 0.2, 0.15, 0.1)
+    return Scenario(name, name, _family(_strip(name)).without_actors())
 
 
 def draw(name: str, seed: int) -> Scenario:
     """The scenario of ``seed`` (already in the right split) in family ``name``."""
-    rng = np.random.default_rng(seed)
-    n = 1 if rng.random() < 0.6 else 2
-    actors = []
-    for i in range(n):
-        kind = TEMPLATES[int(rng.choice(len(TEMPLATES), p=WEIGHTS))]
-        a = _actor(kind, rng)
-        a["yield"] = True
-        a["id"] = i + 1
-        actors.append(a)
-    data = validate(dict(_BASE, seed=int(seed) % (2**31 - 1), actors=actors), name, {})
+    data = _family(_strip(name)).resolve(seed)
+    data["seed"] = int(seed) % (2**31 - 1)
     return Scenario(name, name, data)
+
+
+def _strip(name: str) -> str:
+    family, sep, _ = name.rpartition(":")
+    return family if sep and family else name

@@ -21,7 +21,9 @@ from perception import build as perception_build
 from perception.build import merge_config as _merge
 from perception.build import set_dotted
 from perception.errors import InputError
+from perception.plugins import with_plugin_record
 from perception.settings import PERCEPTION, Group, defaults
+from perception.tracking.registry import uses_appearance
 
 DEFAULT_WEIGHTS = assets.DETECTOR_WEIGHTS
 DEFAULT_ENCODER = assets.ENCODER_WEIGHTS
@@ -43,7 +45,10 @@ def default_config() -> dict:
 def recorded_settings(config: dict) -> dict:
     """What a run records as ``report.json``'s ``perception.settings``: the full perception
     ``config`` with the files it used named (weights left at null are the shipped ones), so
-    that a run folder says which detector produced its det.txt."""
+    that a run folder says which detector produced its det.txt. Each plug-in the run
+    uses (``python:…`` detector, encoder or tracker, ``onnx:FILE`` detector) adds a
+    ``plugin`` entry to its group: :func:`perception.plugins.plugin_record` (spec, name,
+    file, sha256, checked options), so that runs can be grouped by stack."""
     # through JSON (anything else as its text): a setting given from Python as, say, a
     # numpy number must not fail the report at the end of a run
     out = json.loads(json.dumps(config, default=str))
@@ -52,6 +57,14 @@ def recorded_settings(config: dict) -> dict:
         det["weights"] = str(DEFAULT_WEIGHTS)
     if enc.get("kind") in ("auto", "cnn") and not enc.get("weights") and DEFAULT_ENCODER.is_file():
         enc["weights"] = str(DEFAULT_ENCODER)
+    tracker = out.get("tracker", {}).get("kind")
+    # the encoder only when the tracker reads appearance: an unused one is not imported
+    used = ("detector", "tracker") + (("encoder",) if isinstance(tracker, str) and
+                                      tracker != "none" and uses_appearance(tracker) else ())
+    for group in used:
+        record = with_plugin_record(group, config[group]).get("plugin") if group in out else None
+        if record is not None:
+            out[group]["plugin"] = record
     return out
 
 

@@ -27,6 +27,7 @@ from paddysim.loop.stage import FrameResult
 from paddysim.sensors.groundtruth import GroundTruth
 from perception.errors import InputError
 from perception.mot_io import recorded_detections
+from perception.plugins import with_plugin_record
 from perception.stack import timing_ms
 from perception.tracking.registry import build_tracker
 
@@ -122,7 +123,8 @@ class ReplayStage:
                      "tracker": self.tracker.name}
         # report.json's perception.settings: the recorded run's detector and encoder (when
         # it recorded them) and the tracker that ran here
-        self.settings = {**run.recorded_settings, "tracker": dict(tracker_config),
+        self.settings = {**run.recorded_settings,
+                         "tracker": with_plugin_record("tracker", tracker_config),
                          "replay": str(run.dir)}
         self._track_s: list[float] = []
 

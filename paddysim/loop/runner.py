@@ -28,6 +28,7 @@ from paddysim.util.fileio import check_out_dir, staged_dir
 from perception.errors import InputError
 from perception.metrics.score import MIN_HEIGHT, MIN_VISIBILITY
 from perception.mot_io import detection_lines, gt_line, track_lines
+from perception.tracking.registry import threshold_warnings
 
 __all__ = ["FrameResult", "RunOptions", "default_run_dir", "frame_count", "run"]
 
@@ -168,11 +169,26 @@ def _run_into(out: Path, scenario: Scenario, options: RunOptions, stage, percept
         scores = score_run(recorder, options.min_visibility, options.min_height,
                            with_tracks=stage.info.get("tracker", "none") != "none")
         report.update(scores)
+        report["warnings"] = _tracker_warnings(settings, recorder)
         if options.plots:
             report["plots"] = write_plots(recorder, out, options.min_visibility,
                                           options.min_height)
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
     return report
+
+
+def _tracker_warnings(settings: dict | None, recorder: RunRecorder) -> list[str]:
+    """Warnings of a tracker that could hardly use the run's detections (thresholds above
+    almost all their scores, or no track at all), each printed as one line to stderr."""
+    tracker = settings.get("tracker") if isinstance(settings, dict) else None
+    if not isinstance(tracker, dict):
+        return []
+    dets = recorder.arrays()[1]  # frame, -1, x, y, w, h, score, -1
+    found = threshold_warnings(tracker, dets[:, 6], dets[:, 5], dets[:, 0],
+                               len(recorder.tracks))
+    for line in found:
+        print(f"paddysim: warning: {line}", file=sys.stderr)
+    return found
 
 
 def _write_perception(writers: dict, frame_no: int, result: FrameResult) -> None:

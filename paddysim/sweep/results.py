@@ -4,8 +4,13 @@ Columns: ``run_key, scenario, seed``; for a replay sweep ``replay`` (the recorde
 folder) and ``recorded.detector.weights`` (the weights that recorded it, from its
 report.json); one column per ``--set`` key (its dotted name), the
 key detection and tracking figures (:data:`DETECTION`, :data:`TRACKING`), the timings
-(:data:`TIMING`), ``frames``, ``status`` (``ok`` / ``failed``), ``error`` and ``wall_s``
-(seconds the worker spent on the run).
+(:data:`TIMING`), ``frames``, ``status`` (``ok`` / ``failed``), ``error``, ``wall_s``
+(seconds the worker spent on the run) and ``warnings`` (the report's, joined by `` | ``).
+A run with plug-ins (or an ONNX detector) adds the stack's identity from its report's
+``perception.settings``: ``stack.GROUP`` (``name@sha256``: ``stack_label`` of
+:mod:`perception.plugins`) and ``stack.GROUP.options`` (the checked options as JSON, when
+any) for each such ``detector``, ``encoder`` or ``tracker``; a replay's report carries the
+recorded run's detector and encoder, so rows of runs recorded with two stacks differ.
 
 Each finished run is appended as one line with a single ``write`` on a file opened for
 appending, then flushed to disk, so a killed sweep leaves whole lines only; when a row
@@ -18,22 +23,26 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 from collections.abc import Iterable
 from pathlib import Path
 
 from paddysim.util.fileio import atomic_path, write_text_atomic
+from perception.plugins import stack_label
 
 HEAD = ("run_key", "scenario", "seed")
 DETECTION = ("mIoU", "mIoU_matched", "precision", "recall", "AP50")
 TRACKING = ("MOTA", "MOTP", "IDF1", "HOTA", "DetA", "AssA", "IDSW", "Frag", "FP", "FN",
             "MT", "ML")
 TIMING = ("render_fps", "e2e_fps", "render_ms", "detect_ms", "encode_ms", "track_ms")
-TAIL = ("frames", "status", "error", "wall_s")
+TAIL = ("frames", "status", "error", "wall_s", "warnings")
+STACK_PREFIX = "stack."  # the plug-in identity columns: stack.detector, stack.tracker …
+STACK_GROUPS = ("detector", "encoder", "tracker")
 FIGURES = DETECTION + TRACKING + TIMING
 _STANDARD = frozenset(HEAD + FIGURES + TAIL)
-_TEXT = frozenset({"run_key", "scenario", "status", "error"})
+_TEXT = frozenset({"run_key", "scenario", "status", "error", "warnings"})
 
 
 def figures_from_report(report: dict) -> dict:
@@ -46,7 +55,33 @@ def figures_from_report(report: dict) -> dict:
             if name in values:
                 row[name] = _round(values[name])
     row["frames"] = report.get("frames")
+    row.update(stack_from_report(report))
+    if isinstance(report.get("warnings"), list):
+        row["warnings"] = " | ".join(str(w) for w in report["warnings"])
     return row
+
+
+def stack_from_report(report: dict) -> dict:
+    """``stack.GROUP`` (and ``stack.GROUP.options``) for each plug-in the report's
+    ``perception.settings`` records (``{}`` for a stack of built-ins)."""
+    perception = report.get("perception")
+    settings = perception.get("settings") if isinstance(perception, dict) else None
+    row: dict = {}
+    for group in STACK_GROUPS:
+        record = (settings or {}).get(group) if isinstance(settings, dict) else None
+        record = record.get("plugin") if isinstance(record, dict) else None
+        if not isinstance(record, dict):
+            continue
+        row[f"{STACK_PREFIX}{group}"] = stack_label(record)
+        if record.get("options"):
+            row[f"{STACK_PREFIX}{group}.options"] = json.dumps(
+                record["options"], sort_keys=True, separators=(",", ":"))
+    return row
+
+
+def is_stack_column(column: str) -> bool:
+    """Whether ``column`` is a plug-in identity column (``stack.…``)."""
+    return column.startswith(STACK_PREFIX)
 
 
 def _round(value):

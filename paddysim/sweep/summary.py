@@ -3,7 +3,11 @@ each as the mean and its 95 % interval (Student's t over the runs of the group).
 
 Groups are the combinations of the settings that take more than one value among the
 finished runs (all scenarios and seeds pooled); with several such settings each one is
-also shown alone, and with several scenarios each scenario is shown apart. One PNG per
+also shown alone, and with several scenarios each scenario is shown apart. The plug-in
+identity columns (``stack.detector``, ``stack.tracker`` …: name and file fingerprint, and
+options) group like settings, unless the other varying settings already determine them
+(``detector.kind`` swept over two plug-ins): then they are shown beside each group. Runs
+whose report warned (a tracker that drops almost every detection) are listed. One PNG per
 figure under ``plots/``: the group means with their intervals, one series per scenario.
 """
 
@@ -14,7 +18,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from paddysim.sweep.results import setting_columns
+from paddysim.sweep.results import is_stack_column, setting_columns
 from paddysim.util.fileio import atomic_path, write_text_atomic
 from perception.tables import markdown_table
 
@@ -22,6 +26,7 @@ TABLE_FIGURES = ("mIoU", "AP50", "precision", "recall", "MOTA", "IDF1", "HOTA", 
                  "FP", "FN", "e2e_fps")
 PLOT_FIGURES = ("mIoU", "AP50", "MOTA", "IDF1", "HOTA", "IDSW", "e2e_fps")
 MAX_FAILED_LISTED = 50
+MAX_WARNINGS_LISTED = 50
 
 
 def mean_ci(values: Sequence[float], level: float = 0.95) -> tuple[float, float | None]:
@@ -77,13 +82,30 @@ def _fmt(mean: float, half: float | None) -> str:
     return f"{mean:.{digits}f}" + (f" ± {half:.{digits}f}" if half is not None else "")
 
 
-def _table(title: str, rows: Sequence[dict], keys: Sequence[str]) -> list[str]:
+def determined(rows: Sequence[dict], keys: Sequence[str], column: str) -> bool:
+    """Whether ``column`` takes one value within each group of ``rows`` by ``keys``."""
+    return bool(keys) and all(len({r.get(column, "") for r in members}) <= 1
+                              for members in group_rows(rows, keys).values())
+
+
+def split_stack_columns(rows: Sequence[dict], varying: Sequence[str]
+                        ) -> tuple[list[str], list[str]]:
+    """(group keys, columns shown beside the groups): a varying plug-in identity column
+    that the other varying settings determine is shown, not grouped by."""
+    others = [c for c in varying if not is_stack_column(c)]
+    shown = [c for c in varying if is_stack_column(c) and determined(rows, others, c)]
+    return [c for c in varying if c not in shown], shown
+
+
+def _table(title: str, rows: Sequence[dict], keys: Sequence[str],
+           extra: Sequence[str] = ()) -> list[str]:
     lines = [f"## {title}", ""]
-    head = list(keys) or ["group"]
+    head = (list(keys) or ["group"]) + list(extra)
     body = []
     for values, members in group_rows(rows, keys).items():
         agg = aggregate(members)
         label = [str(v) for v in values] or ["all runs"]
+        label += [", ".join(dict.fromkeys(str(r.get(c, "")) for r in members)) for c in extra]
         body.append(label + [str(len(members))] + [_fmt(m, h) for m, h, _ in agg.values()])
     lines.append(markdown_table(head + ["runs"] + list(TABLE_FIGURES), body))
     return lines + [""]
@@ -97,7 +119,8 @@ def write_summary(out_dir: str | os.PathLike, columns: Sequence[str],
     failed = [r for r in rows if r.get("status") != "ok"]
     # a replay's source folder differs on every run: a label, not a setting to group by
     settings = [c for c in setting_columns(columns) if c != "replay"]
-    varying = [c for c in varying_settings(ok or rows, columns) if c != "replay"]
+    varying, shown = split_stack_columns(
+        ok or rows, [c for c in varying_settings(ok or rows, columns) if c != "replay"])
     scenarios = list(dict.fromkeys(r.get("scenario", "") for r in rows))
     lines = ["# Sweep summary", "",
              f"- runs: {len(rows)} ({len(ok)} ok, {len(failed)} failed)",
@@ -106,21 +129,31 @@ def write_summary(out_dir: str | os.PathLike, columns: Sequence[str],
              "scenario-seed pairs",
              "- figures: mean ± half-width of the 95 % interval (Student's t) over the "
              "finished runs of each group", ""]
-    constant = [c for c in settings if c not in varying]
+    constant = [c for c in settings if c not in varying and c not in shown]
     if constant:
         sample = (ok or rows)[0] if rows else {}
         lines += ["Settings common to all runs: "
                   + ", ".join(f"`{c}={sample.get(c, '')}`" for c in constant), ""]
     if ok:
-        lines += _table("By setting" if varying else "All runs", ok, varying)
+        lines += _table("By setting" if varying else "All runs", ok, varying, shown)
         if len(varying) > 1:
             for key in varying:
-                lines += _table(f"By {key}", ok, [key])
+                lines += _table(f"By {key}", ok, [key],
+                                [c for c in shown if determined(ok, [key], c)])
         if len(scenarios) > 1:
-            lines += _table("By scenario", ok, ["scenario"] + varying)
+            lines += _table("By scenario", ok, ["scenario"] + varying, shown)
         plots = write_plots(out / "plots", ok, varying)
         if plots:
             lines += ["## Plots", ""] + [f"![{p.stem}](plots/{p.name})" for p in plots] + [""]
+    warned = [r for r in ok if r.get("warnings")]
+    if warned:
+        lines += [f"## Warnings ({len(warned)} of {len(ok)} finished runs)", "", markdown_table(
+            ["run_key", "warnings"],
+            [[str(r.get("run_key", "")), str(r["warnings"])[:400]]
+             for r in warned[:MAX_WARNINGS_LISTED]])]
+        if len(warned) > MAX_WARNINGS_LISTED:
+            lines.append(f"\n… and {len(warned) - MAX_WARNINGS_LISTED} more (see results.csv)")
+        lines.append("")
     if failed:
         lines += ["## Failed runs", "", markdown_table(
             ["run_key", *settings, "error"],

@@ -91,6 +91,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     onnx.add_argument("--img-size", default=None,
                       help="input side in px or WIDTHxHEIGHT (default: the weights' own)")
     onnx.add_argument("--opset", type=int, default=17)
+    onnx.add_argument("--int8", action="store_true",
+                      help="static int8 quantization of the network, calibrated on --calibrate "
+                           "images (detector.precision int8 reads NAME-int8.onnx beside NAME.pt)")
+    onnx.add_argument("--calibrate", action="append", default=None, metavar="DATA",
+                      help="dataset folder of calibration images (with --int8; repeat to pool)")
+    onnx.add_argument("--calibration-images", type=int, default=64, metavar="N",
+                      help="the first N images of --calibrate (default 64)")
     onnx.set_defaults(func=_export_onnx)
 
 
@@ -150,6 +157,20 @@ def _anchors(args: argparse.Namespace) -> int:
 
 
 def _export_onnx(args: argparse.Namespace) -> int:
+    from perception.errors import InputError
+
+    if args.int8:
+        from perception.detector.quantize import quantize_int8
+
+        if not args.calibrate:
+            raise InputError("perception export onnx --int8: give --calibrate DATA, a dataset "
+                             "folder of images from the detector's domain")
+        out = quantize_int8(args.weights, args.out, args.calibrate, args.calibration_images,
+                            args.img_size)
+        print(out)
+        return 0
+    if args.calibrate:
+        raise InputError("perception export onnx: --calibrate is for --int8 only")
     from perception.detector.export import export_onnx
 
     out = export_onnx(args.weights, args.out, args.img_size, args.opset)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -106,16 +107,27 @@ def main(args: argparse.Namespace) -> int:
     from perception.detector import Detector
     from perception.detector.detector import check_precision
 
-    precision = check_precision(args.precision, "--precision")
+    from perception.build import detector_runtime, onnx_yolo
+
+    runtime = "onnxruntime" if args.precision == "int8" else getattr(args, "runtime", "torch")
+    runtime = detector_runtime(runtime, args.precision)
+    precision = args.precision if runtime == "onnxruntime" else \
+        check_precision(args.precision, "--precision")
     check_box_merge(args.box_merge, "--box-merge")
     size = parse_input_size(args.img_size) if args.img_size is not None else (None, None)
     results = []
     for path in args.weights:
-        det = Detector.from_weights(path, threads=args.threads, conf_threshold=args.conf_threshold,
-                                    precision=precision, box_merge=args.box_merge,
-                                    input_size=size[0], input_height=size[1])
+        if runtime == "onnxruntime":
+            cfg = {"conf_threshold": args.conf_threshold, "nms_iou": 0.45,
+                   "threads": args.threads, "box_merge": args.box_merge}
+            det = onnx_yolo(Path(path), cfg, precision, None if size[0] is None else size)
+        else:
+            det = Detector.from_weights(path, threads=args.threads,
+                                        conf_threshold=args.conf_threshold,
+                                        precision=precision, box_merge=args.box_merge,
+                                        input_size=size[0], input_height=size[1])
         data = args.data[0] if len(args.data) == 1 else args.data
-        results.append({"weights": path, "data": args.data,
+        results.append({"weights": path, "data": args.data, "runtime": runtime,
                         **evaluate(det, data, args.max_images)})
     print(f"{'config':<20} {'mIoU':>6} {'matched':>8} {'AP50':>6} {'AP50 pers':>9} "
           f"{'AP50 buff':>9} {'FPS':>7}")

@@ -26,7 +26,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="network input side in px or WIDTHxHEIGHT, multiples of 32 "
                         "(default: the weights' own)")
     p.add_argument("--threads", type=positive(int), default=2)
-    p.add_argument("--precision", choices=("fp32", "bf16"), default="fp32",
-                   help="the network's arithmetic (bf16 needs a CPU with AVX512-BF16 or AMX)")
+    p.add_argument("--precision", choices=("fp32", "bf16", "int8"), default="fp32",
+                   help="the network's arithmetic (bf16: torch, needs a CPU with AVX512-BF16 "
+                        "or AMX; int8: onnxruntime, the weights' NAME-int8.onnx)")
+    p.add_argument("--runtime", choices=("torch", "onnxruntime", "auto"), default="torch",
+                   help="torch, or the weights exported to ONNX and run by onnxruntime "
+                        "(as detector.runtime; int8 implies onnxruntime)")
     p.add_argument("--json", dest="json_out", default=None)
     p.set_defaults(func=lazy("perception.detector.evaluate"))

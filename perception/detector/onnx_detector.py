@@ -16,6 +16,7 @@ naming the file and what does not fit.
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -74,6 +75,9 @@ class OnnxDetector:
                          "image; expected (1, N, 5 + C) with C >= 1")
         self.num_classes = probe.shape[2] - 5
         self.config_name = meta.get("config", self.path.stem)
+        self.metadata = dict(meta)
+        self.precision = meta.get("precision", "fp32")  # int8: perception.detector.quantize
+        self.class_names = _class_names(meta, self.num_classes)
 
     def _refuse(self, why: str) -> None:
         raise InputError(f"detector.kind onnx:{self.path}: {why}. The ONNX detector takes {LAYOUT} "
@@ -88,6 +92,17 @@ class OnnxDetector:
         pred = self._run(to_tensor_batch([boxed]))[0].astype(np.float32, copy=False)
         return postprocess(pred, info, self.conf_threshold, self.nms_iou, self.max_detections,
                            self.box_merge)
+
+
+def _class_names(meta: dict, count: int) -> tuple[str, ...]:
+    """The metadata's class names when they fit the output, else ``class_0`` …"""
+    try:
+        names = json.loads(meta.get("class_names", "null"))
+    except ValueError:
+        names = None
+    if isinstance(names, list) and len(names) == count and all(isinstance(n, str) for n in names):
+        return tuple(names)
+    return tuple(f"class_{i}" for i in range(count))
 
 
 def _open(path: Path, threads: int):

@@ -38,10 +38,14 @@ DETECTOR = Group("detector", "the detector of the stack (not the simulator's ora
                          "(0 = off)", minimum=0.0, maximum=1.0, exclusive_maximum=True),
     "threads": Setting("int", 2, "torch / onnxruntime threads; null = the library's choice",
                        minimum=1, maximum=256, nullable=True),
-    "precision": Setting("choice", "fp32", "arithmetic of the torch runtime (bf16 needs a "
-                         "CPU with native bfloat16)", choices=("fp32", "bf16")),
-    "runtime": Setting("choice", "torch", "yolo only: run the weights in torch or export "
-                       "them to ONNX and run onnxruntime", choices=("torch", "onnxruntime")),
+    "precision": Setting("choice", "fp32", "the network's arithmetic: fp32; bf16 (torch, "
+                         "needs a CPU with native bfloat16); int8 (onnxruntime, the weights' "
+                         "NAME-int8.onnx made by perception export onnx --int8)",
+                         choices=("fp32", "bf16", "int8")),
+    "runtime": Setting("choice", "torch", "yolo only: run the weights in torch, or export "
+                       "them to ONNX and run onnxruntime; auto = onnxruntime where it is "
+                       "installed (CPU, fp32 or int8), else torch",
+                       choices=("torch", "onnxruntime", "auto")),
     "device": Setting("choice", "cpu", "yolo with the torch runtime only: where the network "
                       "runs (cuda needs a GPU that torch sees)", choices=("cpu", "cuda")),
     "input_size": Setting("size", None, "yolo only: network input; null = the weights' own",
@@ -60,8 +64,9 @@ ENCODER = Group("encoder", "the appearance descriptor of the tracker", {
                        maximum=256, nullable=True),
     "runtime": Setting("choice", "torch", "cnn only: run the weights in torch or export "
                        "them to ONNX and run onnxruntime (same descriptors to 1e-4 cosine, "
-                       "faster; see perception bench encoder)",
-                       choices=("torch", "onnxruntime")),
+                       "faster; see perception bench encoder); auto = onnxruntime where it "
+                       "is installed, else torch",
+                       choices=("torch", "onnxruntime", "auto")),
 }, options=True)
 
 _VARIANT = "null = the variant's own default"

@@ -13,7 +13,10 @@ and hands back a list of :class:`~perception.tracking.track.TrackOutput`. A trac
 
 ``config`` is the ``tracker.*`` settings dict (``paddysim``'s ``--set tracker.KEY=…``); each
 built-in factory takes the keys it knows and ignores the others, and a key set to ``None``
-means "this variant's default".
+means "this variant's default". :func:`detection_gates` lists the score and height
+thresholds a built-in applies to each detection, with those defaults resolved, and
+:func:`threshold_warnings` checks a run's detections against them (a stack whose scores sit
+below the tracker's thresholds gets no track, and is told so).
 
 | name | module | paper |
 |---|---|---|
@@ -26,8 +29,9 @@ means "this variant's default".
 from __future__ import annotations
 
 import inspect
+import math
 from collections.abc import Callable
-from dataclasses import fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -36,8 +40,9 @@ from perception.plugin_adapters import normalise_tracks
 from perception.plugins import build_plugin, is_plugin, plugin_name
 from perception.tracking.track import TrackOutput
 
-__all__ = ["BUILTIN_TRACKERS", "PluginError", "TrackerAdapter", "build_tracker", "build_variant",
-           "tracker_kinds", "uses_appearance"]
+__all__ = ["BUILTIN_TRACKERS", "DetectionGate", "PluginError", "TrackerAdapter", "build_tracker",
+           "build_variant", "detection_gates", "threshold_warnings", "tracker_kinds",
+           "uses_appearance"]
 
 
 def _pick(cls, config: dict, drop: frozenset[str] = frozenset({"camera"})) -> dict:
@@ -84,11 +89,18 @@ def _strongsort(config: dict) -> BuiltinTracker:
     return _built(lambda: StrongSortTracker(StrongSortConfig(**_pick(StrongSortConfig, config))))
 
 
-def _sort(config: dict) -> BuiltinTracker:
-    from perception.tracking.variants.sort import SortConfig, SortTracker
+def _sort_settings(config: dict) -> dict:
+    from perception.tracking.variants.sort import SortConfig
 
     cfg = _pick(SortConfig, config)
     cfg.setdefault("new_track_confidence", cfg.get("min_confidence", 0.25))
+    return cfg
+
+
+def _sort(config: dict) -> BuiltinTracker:
+    from perception.tracking.variants.sort import SortConfig, SortTracker
+
+    cfg = _sort_settings(config)
     return _built(lambda: SortTracker(SortConfig(**cfg)))
 
 
@@ -186,3 +198,124 @@ class TrackerAdapter:
         (before :meth:`update`); a tracker without ``apply_ego_motion`` ignores it."""
         if self.supports_ego_motion:
             self.tracker.apply_ego_motion(transform)  # type: ignore[attr-defined]
+
+
+@dataclass(frozen=True)
+class DetectionGate:
+    """A tracker setting that a detection must reach to count.
+
+    Attributes:
+        key: the ``tracker.*`` setting (``min_confidence``).
+        value: its value in the tracker as built (a null setting: the variant's default).
+        measure: what it is compared with: ``score`` (0–1) or ``height`` (px).
+        role: what a detection below it misses, for messages.
+    """
+
+    key: str
+    value: float
+    measure: str
+    role: str
+
+
+_DROPPED = "to be kept"
+_START = "to start a track"
+_GATES: dict[str, tuple[tuple[str, str, str], ...]] = {
+    "deepsort": (("min_confidence", "score", _DROPPED), ("min_detection_height", "height",
+                                                         _DROPPED)),
+    "strongsort": (("min_confidence", "score", _DROPPED), ("min_detection_height", "height",
+                                                           _DROPPED)),
+    "sort": (("min_confidence", "score", _DROPPED), ("new_track_confidence", "score", _START)),
+    "bytetrack": (("min_confidence", "score", _DROPPED),
+                  ("high_confidence", "score", "for the first association, the one that "
+                   "starts tracks"),
+                  ("new_track_confidence", "score", _START)),
+}
+
+
+def _variant_config(kind: str, config: dict) -> object:
+    """The built-in ``kind``'s config dataclass as :func:`build_tracker` makes it."""
+    from perception.tracking.config import TrackerConfig
+    from perception.tracking.variants.bytetrack import ByteTrackConfig
+    from perception.tracking.variants.sort import SortConfig
+    from perception.tracking.variants.strongsort import StrongSortConfig
+
+    if kind == "sort":
+        return SortConfig(**_sort_settings(config))
+    cls = {"deepsort": TrackerConfig, "strongsort": StrongSortConfig,
+           "bytetrack": ByteTrackConfig}[kind]
+    return cls(**_pick(cls, config))
+
+
+def detection_gates(kind: str, config: dict) -> list[DetectionGate]:
+    """The thresholds the built-in tracker ``kind`` applies to each detection, with the
+    values its ``tracker.*`` settings ``config`` give it (nulls resolved to the variant's
+    defaults); ``[]`` for ``none``, a plug-in, or settings it refuses."""
+    if kind not in _GATES:
+        return []
+    try:
+        cfg = _variant_config(kind, {k: v for k, v in config.items() if k != "kind"})
+    except (InputError, TypeError, ValueError):
+        return []
+    return [DetectionGate(key, float(getattr(cfg, key)), measure, role)
+            for key, measure, role in _GATES[kind]]
+
+
+def _spread(values: np.ndarray, what: str, unit: str, digits: int) -> str:
+    lo, med, hi = (float(v) for v in np.quantile(values, (0.0, 0.5, 1.0)))
+    return (f"{len(values)} detection {what} (median {med:.{digits}f}{unit}, range "
+            f"{lo:.{digits}f}–{hi:.{digits}f}{unit})")
+
+
+def threshold_warnings(config: dict, scores: np.ndarray, heights: np.ndarray,
+                       frames: np.ndarray, n_tracks: int, share: float = 0.95,
+                       min_frames: int = 10) -> list[str]:
+    """Warnings (one line each) when a run's tracker could hardly use its detections.
+
+    Args:
+        config: the ``tracker.*`` settings, ``kind`` included.
+        scores: ``(N,)`` the run's detection scores (0–1).
+        heights: ``(N,)`` their box heights (px).
+        frames: ``(N,)`` the frame of each detection.
+        n_tracks: the track boxes the tracker output over the run.
+        share: a threshold above this share of the detections warns.
+        min_frames: with no gate at fault, zero tracks over at least this many frames with
+            detections warns.
+
+    A gate (:func:`detection_gates`) whose value is above ``share`` of the scores (or
+    heights) — strictly: a detection at the threshold passes — gives one line naming every
+    such setting, the share, the distribution and a value to try; else a tracker that
+    output no track although ``min_frames`` frames had detections gives one line.
+    """
+    kind = str(config.get("kind", "none"))
+    scores = np.asarray(scores, np.float64).reshape(-1)
+    if kind == "none" or not len(scores):
+        return []
+    heights = np.asarray(heights, np.float64).reshape(-1)
+    name = plugin_name(kind) if is_plugin(kind) else kind
+    by_measure: dict[str, list[tuple[DetectionGate, float]]] = {}
+    for gate in detection_gates(kind, config):
+        values = scores if gate.measure == "score" else heights
+        below = float(np.mean(values < gate.value))
+        if gate.value > 0 and below >= share:
+            by_measure.setdefault(gate.measure, []).append((gate, below))
+    out = []
+    for measure, found in by_measure.items():
+        values = scores if measure == "score" else heights
+        unit, digits = ("", 2) if measure == "score" else (" px", 0)
+        parts = [f"tracker.{g.key} {g.value:g}{unit} ({g.role}) is above "
+                 + ("all" if below == 1 else f"{math.floor(100 * below)} %")
+                 for g, below in found]
+        low = float(np.quantile(values, 0.05))
+        hint = math.floor(low * 20) / 20 if measure == "score" else float(math.floor(low))
+        sets = " ".join(f"--set tracker.{g.key}={hint:g}" for g, _ in found)
+        out.append(f"tracker {name} drops almost every detection: " + " and ".join(parts)
+                   + f" of the {_spread(values, measure + 's', unit, digits)}; it output "
+                   f"{n_tracks} track boxes. Lower {'them' if len(found) > 1 else 'it'}, "
+                   f"e.g. {sets}")
+    if not out and n_tracks == 0:
+        with_dets = len(np.unique(np.asarray(frames).reshape(-1)))
+        if with_dets >= min_frames:
+            out.append(f"tracker {name} output no track although {with_dets} frames had "
+                       f"detections, {_spread(scores, 'scores', '', 2)}: check its "
+                       "tracker.* settings against the detector's scores and boxes")
+    return out
