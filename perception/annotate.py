@@ -41,7 +41,12 @@ def draw_tracks(img: np.ndarray, tracks) -> None:
 
 class VideoWriter:
     """H.264 (yuv420p, plays in browsers) through imageio-ffmpeg's bundled ffmpeg; falls
-    back to OpenCV's mp4v where libx264 is unavailable."""
+    back to OpenCV's mp4v where libx264 is unavailable.
+
+    x264's ``veryfast`` preset: the default (``medium``) cost about 3x the CPU per
+    640x480 frame (55 against 18 ms of ffmpeg's time on a loaded 2-core host) for a file
+    of the same size, and the encoder shares the cores with the renderer and the network.
+    """
 
     def __init__(self, path: str | Path, fps: float) -> None:
         self.path, self._fps = Path(path), fps
@@ -53,7 +58,8 @@ class VideoWriter:
             self._writer = iio.get_writer(str(self.path), fps=fps, codec="libx264",
                                           pixelformat="yuv420p", macro_block_size=16,
                                           ffmpeg_log_level="error", quality=7,
-                                          format="FFMPEG")
+                                          format="FFMPEG",
+                                          output_params=["-preset", "veryfast"])
         except Exception:  # noqa: BLE001 - any encoder failure → the OpenCV fallback
             self._writer = None
 

@@ -5,17 +5,21 @@ Settings (``default_config()``; ``paddysim`` adds its ``oracle`` group):
 
 - ``detector.kind``: ``yolo`` (``detector.weights``, default the shipped lite model),
   ``onnx:FILE.onnx`` (onnxruntime on the CPU) or ``python:MODULE_OR_FILE.py:FACTORY``;
-- ``detector.runtime`` (``yolo`` only): ``torch``, or ``onnxruntime``: the weights are
-  exported to ONNX when the stack is built and run by onnxruntime: the same boxes (within
-  0.5 px), about 1.2× faster end to end on two cores (``perception bench detector``);
+- ``detector.runtime`` (``yolo`` only): ``auto`` (default: onnxruntime where it is
+  installed and the network runs on the CPU in fp32 or int8, else torch), ``torch``, or
+  ``onnxruntime``: the weights are exported to ONNX when the stack is built (once per
+  weights file, kept in :mod:`perception.onnx_cache`) and run by onnxruntime: the same
+  boxes (det.txt's two decimals), about 1.5× faster on one core (the overlapped loop's);
+- ``detector.precision``: ``fp32``; ``bf16`` (torch); ``int8`` (onnxruntime, the
+  weights' ``NAME-int8.onnx``: :mod:`perception.detector.quantize`);
 - ``detector.device`` (``yolo``, torch runtime): ``cpu`` (default) or ``cuda``;
 - ``detector.input_size`` (``yolo`` only): the network input, ``null`` (the weights' own),
   a side (``416``) or ``WIDTHxHEIGHT`` (``640x480``: a camera frame at full resolution);
 - ``encoder.kind``: ``auto`` (the shipped CNN if present, else the colour histogram),
   ``cnn``, ``histogram``, ``constant`` (no appearance) or ``python:…:FACTORY`` (an object
   with ``encode(image, boxes (N, 4)) -> (N, D)``);
-- ``encoder.runtime`` (the CNN only): ``torch``, or ``onnxruntime`` (exported to ONNX when
-  the stack is built, like ``detector.runtime``);
+- ``encoder.runtime`` (the CNN only): ``auto`` (default, as the detector's), ``torch``, or
+  ``onnxruntime`` (exported to ONNX when the stack is built, like ``detector.runtime``);
 - ``tracker.kind``: whatever :func:`perception.tracking.registry.build_tracker` knows.
 
 Each group also has ``options``, a free mapping for a plug-in's own settings
@@ -177,19 +181,20 @@ def _export_once(weights: Path, what: tuple, export: Callable[[Path], object],
                  open_onnx: Callable[[Path], T]) -> T:
     """``open_onnx(path)`` of the weights exported to ONNX by ``export(path)``: once per
     file (its resolved name, mtime and size) and ``what`` (the kind and input) per
-    process, since a suite builds a stack per scenario; the file lives in a temporary
-    folder only while ``open_onnx`` reads it (onnxruntime reads the file whole)."""
+    process, since a suite builds a stack per scenario, and kept on disk between
+    processes (:mod:`perception.onnx_cache`); the file lives in a temporary folder only
+    while ``open_onnx`` reads it (onnxruntime reads the file whole)."""
     import tempfile
+
+    from perception.onnx_cache import exported_bytes
 
     stat = weights.stat()
     key = (str(weights.resolve()), stat.st_mtime_ns, stat.st_size, *what)
     with tempfile.TemporaryDirectory(prefix="perception-onnx-") as tmp:
         path = Path(tmp) / f"{weights.stem}.onnx"
         if key not in _EXPORTED:
-            export(path)
-            _EXPORTED[key] = path.read_bytes()
-        else:
-            path.write_bytes(_EXPORTED[key])
+            _EXPORTED[key] = exported_bytes(weights, what, export, Path(tmp) / "export.onnx")
+        path.write_bytes(_EXPORTED[key])
         return open_onnx(path)
 
 
@@ -199,7 +204,7 @@ def _exported(weights: Path, cfg: dict, size: tuple[int, int] | None = None):
     from perception.detector.onnx_detector import OnnxDetector
 
     return _export_once(
-        weights, (size,), lambda path: export_onnx(weights, path, img_size=size),
+        weights, ("detector", size), lambda path: export_onnx(weights, path, img_size=size),
         lambda path: OnnxDetector(path, conf_threshold=cfg["conf_threshold"],
                                   nms_iou=cfg["nms_iou"], threads=cfg.get("threads") or 1,
                                   box_merge=_box_merge(cfg)))

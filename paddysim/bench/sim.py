@@ -7,23 +7,30 @@ detail), four farmers and two buffaloes in view, the machine driving. Each frame
 outside the camera frustum parked and the EGL plugin's shadow-map pass off (it shows
 nothing here; ``shadow_pass`` in the JSON says whether it could be switched off); ground
 truth is timed separately. Goal: >= 25 FPS with the full field and reflections on 2 CPU cores.
+``conditions`` prices the scene conditions (:mod:`paddysim.sensors.conditions`): render
+FPS of the same scene without a ``conditions`` block and with each preset.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
+
+import numpy as np
 
 from paddysim.bench.common import emit, machine, median_ms
 from paddysim.scenario.loader import Scenario
 from paddysim.scenario.schema import SCHEMA, _Validator
 from paddysim.sensors import groundtruth
+from paddysim.sensors.conditions import PRESETS
 from paddysim.world.field import FieldConfig
 from paddysim.world.world import World
 
 GOAL_FPS = 25.0
 
 
-def bench_scenario(reflections: bool, width: int = 640, height: int = 480) -> Scenario:
+def bench_scenario(reflections: bool, width: int = 640, height: int = 480,
+                   conditions: dict | None = None) -> Scenario:
     actors = [
         {"kind": "farmer", "start": [9.0, -2.0], "heading": 90,
          "script": [{"walk_to": [9.0, 6.0], "speed": 0.9}]},
@@ -38,6 +45,8 @@ def bench_scenario(reflections: bool, width: int = 640, height: int = 480) -> Sc
     raw = {"seed": 3, "duration": 60.0, "actors": actors,
            "camera": {"width": width, "height": height},
            "field": {"reflections": reflections, "ripples": reflections}}
+    if conditions is not None:
+        raw["conditions"] = conditions
     return Scenario("bench_sim", __file__, _Validator("bench", {}).mapping(raw, SCHEMA, ()))
 
 
@@ -73,10 +82,35 @@ def measure(reflections: bool, frames: int) -> dict:
         world.close()
 
 
+def measure_conditions(frames: int, warmup: int = 30) -> dict:
+    """Render FPS (reflections on) with no conditions block and with each preset, the
+    frames of each world timed interleaved so that a change in the host's load falls
+    on all of them alike; the render's median ms and FPS, and the ms a preset adds."""
+    looks = {"none": None, **{name: {"preset": name} for name in PRESETS}}
+    worlds = {name: World(bench_scenario(True, conditions=block))
+              for name, block in looks.items()}
+    try:
+        times: dict[str, list[float]] = {name: [] for name in worlds}
+        for k in range(warmup + frames):  # warm-up frames: the effect caches fill
+            for name, world in worlds.items():
+                world.step()
+                t0 = time.perf_counter()
+                world.render()
+                if k >= warmup:
+                    times[name].append((time.perf_counter() - t0) * 1000.0)
+        ms = {name: float(np.median(t)) for name, t in times.items()}
+        return {name: {"render_ms": round(m, 2), "render_fps": round(1000.0 / m, 2),
+                       "added_ms": round(m - ms["none"], 2)} for name, m in ms.items()}
+    finally:
+        for world in worlds.values():
+            world.close()
+
+
 def main(args: argparse.Namespace) -> int:
     frames = args.repeats or 60
     with_refl, step_ms = measure(True, frames)
     without_refl, _ = measure(False, frames)
+    looks = measure_conditions(frames)
     result = {
         "benchmark": "sim",
         "size": "640x480",
@@ -84,6 +118,9 @@ def main(args: argparse.Namespace) -> int:
         "with_reflections": with_refl,
         "without_reflections": without_refl,
         "sim_step_ms": round(step_ms, 4),
+        # render FPS with reflections, without a conditions block and with each preset
+        "conditions": {name: look["render_fps"] for name, look in looks.items()},
+        "conditions_detail": looks,
         "goal": {"render_fps_with_reflections": GOAL_FPS,
                  "met": with_refl["render_fps"] >= GOAL_FPS},
         "machine": machine(),

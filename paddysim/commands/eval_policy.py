@@ -1,5 +1,7 @@
 """`paddysim eval-policy NAME --scenario S --episodes N [--obs …]`: a baseline policy's
-collision rate, near misses, time to finish and perception gap on PaddyAvoid-v0.
+collision rate, contacts with the stopped machine, near misses, the gap it kept between the
+bodies, time to finish and perception gap on PaddyAvoid-v0 (what each figure means:
+:mod:`paddysim.envs.evaluate`).
 
 Episodes are seeds ``--seed``, ``--seed`` + 1, …; each seed randomises the scenario's
 actors (see :mod:`paddysim.envs.randomize`) and the world's noise, identically in every
@@ -123,12 +125,19 @@ def print_table(report: dict) -> None:
 
     print(f"{report['policy']} on {report['scenario']}, {report['episodes']} episodes "
           f"(seeds {report['seeds'][0]}..{report['seeds'][1]})")
-    print(f"  {'obs':<13} {'collisions':>10} {'near miss':>9} {'finished':>8} "
-          f"{'time to finish s':>16} {'min dist m':>10}")
+    print(f"  {'obs':<13} {'collisions':>10} {'contact: stopped':>16} {'driving away':>12} "
+          f"{'near miss':>9} {'finished':>8} {'time to finish s':>16} {'min gap m':>9} "
+          f"{'moving m':>8}")
     for mode, r in report["results"].items():
-        print(f"  {mode:<13} {fmt(r['collision_rate']):>10} {fmt(r['near_miss_rate']):>9} "
+        print(f"  {mode:<13} {fmt(r['collision_rate']):>10} "
+              f"{fmt(r['contact_while_stopped_rate']):>16} "
+              f"{fmt(r['contact_while_driving_away_rate']):>12} {fmt(r['near_miss_rate']):>9} "
               f"{fmt(r['finish_rate']):>8} {fmt(r['mean_time_to_finish_s'], '{:.1f}'):>16} "
-              f"{fmt(r['mean_min_distance_m'], '{:.2f}'):>10}")
+              f"{fmt(r['mean_min_distance_m'], '{:.2f}'):>9} "
+              f"{fmt(r['mean_min_distance_moving_m'], '{:.2f}'):>8}")
+    print("  (rates per episode; contact: a person touched the machine standing still, or\n"
+          "  behind its middle as it drove: no collision; near miss: closer than the near-miss\n"
+          "  distance while moving, untouched; gaps between the bodies, each episode's least)")
     if report["perception_gap"] is not None:
         print(f"  perception gap (tracks - ground truth collision rate): "
               f"{report['perception_gap']:+.3f}  [detector: {report['detector']}]")

@@ -16,7 +16,16 @@ from paddysim.envs.config import PEM, merge
 from paddysim.envs.geometry import FRONT, REAR
 from paddysim.envs.observation import ObservationType, observation_class, observation_factory
 from paddysim.envs.randomize import jitter
-from paddysim.envs.reward import StepOutcome, is_collision, reward
+from paddysim.envs.reward import (
+    StepOutcome,
+    in_contact,
+    is_collision,
+    is_contact_while_driving_away,
+    is_contact_while_stopped,
+    is_moving,
+    is_near_miss,
+    reward,
+)
 from paddysim.envs.step_aside import StepAside
 from paddysim.loop import pipeline as perception_pipeline
 from paddysim.scenario import Scenario, load_scenario
@@ -81,10 +90,11 @@ class PaddyAvoidEnv(gym.Env):
     ``off_path`` x |cross-track error| per second; ``ttc`` x (1 - time to collision /
     ``ttc_horizon``) per second while the machine moves and something closes in within the
     horizon (training shaping, 0 by default); ``collision`` once on a collision
-    (bodies closer than ``collision.safety_radius``, PyBullet closest points, while the
+    (bodies within ``collision.safety_radius``, PyBullet closest points, while the
     machine drives towards the actor at ``collision.min_speed`` or more: a farmer who
-    walks into a machine standing still is no collision). No living cost and no bonus for
-    ending, so ending an episode early never pays.
+    walks into a machine standing still is no collision but ``contact_while_stopped`` in
+    ``info``). The near-miss term applies whatever the machine's speed (keep clear). No
+    living cost and no bonus for ending, so ending an episode early never pays.
 
     ## Starting State
 
@@ -108,10 +118,28 @@ class PaddyAvoidEnv(gym.Env):
     ``config`` a partial dict and/or keyword settings merged into
     :func:`paddysim.envs.default_config` (an unknown key is an error naming it).
     ``step_aside={"enabled": True}`` makes farmers step out of the machine's way.
-    ``info`` carries ``min_distance`` (m), ``time_to_collision`` (s, inf when not closing),
-    ``collision``, ``near_miss``, ``reached_goal``, ``tracks`` (deep SORT's output with obs
-    "tracks", the error model's with "pem"), ``ground_truth`` (every actor's class,
-    position, velocity and distance) and ``reward_parts``.
+    ``info`` carries:
+
+    - ``min_distance`` (m): the gap between the machine's body and the nearest actor's
+      (PyBullet closest points between their parts — wheels, hood, crossbar, float vs
+      torso, limbs, head — 0 only on contact; exact within ``near_miss_distance`` + 1 m,
+      a lower bound beyond);
+    - ``speed`` (m/s) and ``moving`` (speed at ``collision.min_speed`` or more);
+    - ``time_to_collision`` (s, inf when not closing);
+    - ``collision``: a body within ``collision.safety_radius`` while the machine moves
+      towards it (ends the episode, costs ``reward.collision``);
+    - ``contact_while_stopped``: a body within ``collision.safety_radius`` of a machine
+      slower than ``collision.min_speed`` — a person who walked into the stopped machine
+      (or one it stopped against); no collision, the episode goes on, reported apart;
+    - ``contact_while_driving_away``: a body behind the machine's middle within the
+      safety radius while the machine moves — it set off, or drove on, with a person at
+      or in its rear half (no collision by the rule above; the episode goes on);
+    - ``contact``: any body within the safety radius (one of the three above);
+    - ``near_miss``: a body closer than ``near_miss_distance`` while the machine moves,
+      none touching it (closeness to a stopped machine is not the machine's near miss);
+    - ``reached_goal``, ``tracks`` (deep SORT's output with obs "tracks", the error model's
+      with "pem"), ``ground_truth`` (every actor's class, position, velocity and body
+      gap ``distance``, m) and ``reward_parts``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -178,7 +206,7 @@ class PaddyAvoidEnv(gym.Env):
         scenario = self._scenario.with_overrides(seed=world_seed)
         if self._family is not None:  # a fresh scenario from the family's split
             name, split = self._family
-            drawn = family.draw(self.config["scenario"], family.split_seed(world_seed, split))
+            drawn = family.draw(self.config["scenario"], family.split_seed(world_seed, split, name))
             data = scenario.data
             data["actors"] = drawn.data["actors"]
             scenario = Scenario(scenario.name, scenario.source, data)
@@ -218,17 +246,16 @@ class PaddyAvoidEnv(gym.Env):
         gained, self._s = status.s - self._s, status.s
         d = self._distances()
         d_min = float(d.min()) if len(d) else float("inf")
-        collision = is_collision(d, self._ahead_of_middle(), world.machine.state.speed,
-                                 self.config)
+        ahead = self._ahead_of_middle()
+        collision = is_collision(d, ahead, world.machine.state.speed, self.config)
         reached = self.progress_m() >= self.config["goal_distance"] or \
             world.follower.s >= world.path.length - 0.35
         terminated = collision or reached
         truncated = not terminated and self.t >= self.config["time_limit"] - 1e-9
         obs, extra = self._observe(status)
-        info = self._info(status, d, collision, extra)
-        moving = world.machine.state.speed >= self.config["collision"]["min_speed"]
+        info = self._info(status, d, collision, extra, ahead)
         r, parts = reward(StepOutcome(gained, d_min, status.cross_track, collision, self.dt,
-                                      info["time_to_collision"], moving), self.config)
+                                      info["time_to_collision"], info["moving"]), self.config)
         info["reached_goal"] = bool(reached and not collision)
         info["reward_parts"] = parts
         return obs, r, terminated, truncated, info
@@ -238,8 +265,9 @@ class PaddyAvoidEnv(gym.Env):
         return self._s - self._s0
 
     def _distances(self) -> np.ndarray:
-        """Body-to-body distance (m) per actor: PyBullet closest points where it can
-        matter (within the near-miss distance, with a margin), a centre estimate beyond."""
+        """The gap (m) between the machine's body and each actor's body: PyBullet closest
+        points over their parts, 0 on contact, exact within the near-miss distance plus
+        1 m; beyond, a lower bound (see :meth:`World.min_distances`)."""
         c = self.config
         near = max(c["collision"]["safety_radius"], c["reward"]["near_miss_distance"])
         return self.world.min_distances(query_radius=near + 1.0)
@@ -285,9 +313,14 @@ class PaddyAvoidEnv(gym.Env):
                 best = min(best, gap / closing)
         return best
 
-    def _info(self, status, d: np.ndarray, collision: bool, extra: dict) -> dict:
+    def _info(self, status, d: np.ndarray, collision: bool, extra: dict,
+              ahead: np.ndarray | None = None) -> dict:
         world = self.world
+        cfg = self.config
+        ahead = self._ahead_of_middle() if ahead is None else ahead
+        contact = bool(np.any(in_contact(d, cfg)))
         d_min = float(d.min()) if len(d) else float("inf")
+        speed = float(world.machine.state.speed)
         boxes = {g.actor_id: g.visible_box for g in extra["frame_truth"] or []}
         truth = [{"actor_id": a.actor_id, "class_name": a.class_name,
                   "xy": (float(a.motion.x), float(a.motion.y)),
@@ -297,12 +330,16 @@ class PaddyAvoidEnv(gym.Env):
         return {
             "t": self.t,
             "progress_m": self.progress_m(),
-            "speed": float(world.machine.state.speed),
+            "speed": speed,
+            "moving": is_moving(speed, cfg),
             "cross_track": float(status.cross_track),
             "min_distance": d_min,
             "time_to_collision": self._time_to_collision(d),
             "collision": bool(collision),
-            "near_miss": bool(d_min < self.config["reward"]["near_miss_distance"]),
+            "contact_while_stopped": is_contact_while_stopped(d, speed, cfg),
+            "contact_while_driving_away": is_contact_while_driving_away(d, ahead, speed, cfg),
+            "contact": contact,
+            "near_miss": is_near_miss(d_min, speed, contact, cfg),
             "reached_goal": False,
             "tracks": extra["tracks"],
             "ground_truth": truth,

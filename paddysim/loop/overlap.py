@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import time
 import traceback
 from collections import deque
 from dataclasses import replace
@@ -53,10 +54,21 @@ def _worker(conn, config: dict, seed: int, threads: int) -> None:
         conn.send(("error", _describe(err)))
         return
     conn.send(("ready", pipeline.info))
+    # this core's time per frame: busy (receiving, perceiving, sending) and idle (waiting
+    # for the next frame); the first wait (the parent rendering frame 1) is not counted
+    busy = idle = 0.0
+    frames = 0
+    tick = None
     while True:
         msg = conn.recv()
+        now = time.perf_counter()
+        if tick is not None:
+            idle += now - tick
         if msg is None:
-            conn.send(("timing", pipeline.timing_ms()))
+            per = 1000 / max(frames, 1)
+            conn.send(("timing", {**pipeline.timing_ms(),
+                                  "worker_ms": {"busy": round(busy * per, 2),
+                                                "idle": round(idle * per, 2)}}))
             return
         frame, gts = msg
         try:
@@ -64,6 +76,9 @@ def _worker(conn, config: dict, seed: int, threads: int) -> None:
         except Exception as err:  # noqa: BLE001 - reported to the parent, which raises it
             conn.send(("error", _describe(err)))
             return
+        tick = time.perf_counter()
+        busy += tick - now
+        frames += 1
 
 
 def _raise(payload: tuple[str, str]) -> None:

@@ -19,7 +19,7 @@ from paddysim.util.rng import stream
 from perception import assets
 from perception import build as perception_build
 from perception.build import merge_config as _merge
-from perception.build import set_dotted
+from perception.build import detector_runtime, encoder_runtime, set_dotted
 from perception.errors import InputError
 from perception.plugins import with_plugin_record
 from perception.settings import PERCEPTION, Group, defaults
@@ -55,6 +55,12 @@ def recorded_settings(config: dict) -> dict:
     det, enc = out.get("detector", {}), out.get("encoder", {})
     if det.get("kind") == "yolo" and not det.get("weights"):
         det["weights"] = str(DEFAULT_WEIGHTS)
+    # the runtime that ran, not "auto" (which depends on what is installed)
+    if det.get("kind") == "yolo" and det.get("runtime") == "auto":
+        det["runtime"] = detector_runtime("auto", str(det.get("precision", "fp32")),
+                                          str(det.get("device", "cpu")))
+    if enc.get("runtime") == "auto":
+        enc["runtime"] = encoder_runtime("auto")
     if enc.get("kind") in ("auto", "cnn") and not enc.get("weights") and DEFAULT_ENCODER.is_file():
         enc["weights"] = str(DEFAULT_ENCODER)
     tracker = out.get("tracker", {}).get("kind")

@@ -135,18 +135,34 @@ def _run_into(out: Path, scenario: Scenario, options: RunOptions, stage, percept
             vid.write(img)
         progress.update()
 
-    loop_start = time.perf_counter()
+    # where the main process's time goes (seconds, summed): making frames (simulation,
+    # render, ground truth), perception (inline: the stack; overlapped: handing frames to
+    # the worker and waiting for its results) and output (files, video)
+    spent = {"source": 0.0, "perception": 0.0, "output": 0.0}
+    loop_start = tick = time.perf_counter()
     try:
         for frame, gts in source.frames(n_frames):
+            now = time.perf_counter()
+            spent["source"], tick = spent["source"] + now - tick, now
             gt_lines.extend(gt_line(g.frame, g.actor_id, g.box, g.class_id, g.visibility)
                             for g in gts if g.box is not None)
             for g in gts:
                 writers["gt.jsonl"].write(json.dumps(g.to_json()) + "\n")
+            now = time.perf_counter()
+            spent["output"], tick = spent["output"] + now - tick, now
             done = stage.submit(frame, gts) if stage else [(frame, gts, None)]
+            now = time.perf_counter()
+            spent["perception"], tick = spent["perception"] + now - tick, now
             for item in done:
                 emit(*item)
+            now = time.perf_counter()
+            spent["output"], tick = spent["output"] + now - tick, now
         for item in (stage.flush() if stage else []):
+            now = time.perf_counter()
+            spent["perception"], tick = spent["perception"] + now - tick, now
             emit(*item)
+            now = time.perf_counter()
+            spent["output"], tick = spent["output"] + now - tick, now
         loop_s = time.perf_counter() - loop_start
     finally:
         progress.close()
@@ -159,7 +175,9 @@ def _run_into(out: Path, scenario: Scenario, options: RunOptions, stage, percept
             vid.close()
     (out / "gt.txt").write_text("\n".join(gt_lines) + ("\n" if gt_lines else ""))
     report = {"scenario": scenario.name, "seed": scenario.seed, "frames": n_frames,
-              "timing": {**source.timing(), "e2e_fps": round(n_frames / max(loop_s, 1e-9), 2)}}
+              "timing": {**source.timing(), "e2e_fps": round(n_frames / max(loop_s, 1e-9), 2),
+                         "main_ms": {k: round(1000 * v / max(n_frames, 1), 2)
+                                     for k, v in spent.items()}}}
     if stage:
         report["timing"].update(stage.timing_ms())
         report["timing"]["overlapped"] = bool(getattr(stage, "overlapped", False))

@@ -12,7 +12,7 @@ The result is a dict (written as JSON by the command)::
      "modes": [...], "rows": [{"policy", "scenario",
                                "ground_truth" | "pem" | "tracks": {collision_rate,
                                    finish_rate, mean_time_to_finish_s, near_miss_rate,
-                                   per_episode: [...]},
+                                   contact_while_stopped_rate, per_episode: [...]},
                                "collision_gap": pem − tracks (None without both),
                                "agree": bool | None}],
      "agreeing": k, "compared": n}
@@ -27,7 +27,7 @@ from perception.tables import markdown_table
 
 MODES = ("ground_truth", "pem", "tracks")
 SUMMARY_KEYS = ("collision_rate", "finish_rate", "mean_time_to_finish_s", "near_miss_rate",
-                "collisions", "episodes")
+                "collisions", "episodes", "contact_while_stopped_rate")
 
 
 def cell(policy: str, scenario: str, modes: list[str], episodes: int, first_seed: int,
@@ -43,7 +43,8 @@ def cell(policy: str, scenario: str, modes: list[str], episodes: int, first_seed
         result = evaluate.evaluate_mode(policy, mode, episodes, first_seed, config, progress)
         row[mode] = {k: result[k] for k in SUMMARY_KEYS} | {
             "per_episode": [{k: e[k] for k in ("seed", "collision", "reached_goal",
-                                               "time_s", "min_distance_m")}
+                                               "time_s", "min_distance_m",
+                                               "contact_while_stopped")}
                             for e in result["per_episode"]]}
     if "pem" in row and "tracks" in row:
         gap = row["pem"]["collision_rate"] - row["tracks"]["collision_rate"]

@@ -119,6 +119,27 @@ ACTOR = {
     # stop or step around the machine instead of walking through it (paddysim.world.yielding)
     "yield": Field(bool, False),
 }
+# scene conditions in image space (paddysim.sensors.conditions: what each key does and the
+# presets' values); a key given replaces the preset's, None keeps it
+CONDITIONS = {
+    "preset": Field(str, None, choices=("noon", "low_sun", "overcast", "haze")),
+    "sun_elevation_deg": Field(float, None, minimum=0, maximum=90),  # replaces sun.direction's
+    "sun_azimuth_deg": Field(float, None, minimum=-180, maximum=180),  # from ahead, + = left
+    "light_color": Field("rgb", None), "light_intensity": Field(float, None, minimum=0,
+                                                                maximum=3),
+    "sky_zenith": Field("rgb", None), "sky_horizon": Field("rgb", None),
+    "shadows": Field(bool, None), "ambient": Field(float, None, minimum=0, maximum=1),
+    "glare": Field(float, None, minimum=0, maximum=2),
+    "glare_spread_deg": Field(float, None, minimum=0.5, maximum=45),
+    "haze": Field(absent_none=True, kind={"color": Field("rgb", None),
+                                          "density": Field(float, None, minimum=0, maximum=1)}),
+    "exposure": Field(absent_none=True, kind={
+        "gain": Field(float, None, minimum=0.1, maximum=4),
+        "contrast": Field(float, None, minimum=0, maximum=3),
+        "gamma": Field(float, None, minimum=0.2, maximum=5),
+        "saturation": Field(float, None, minimum=0, maximum=2),
+        "noise": Field(float, None, minimum=0, maximum=50)}),  # sigma, 8-bit levels
+}
 SCHEMA = {
     "description": Field(str, ""),
     "seed": Field(int, 0, minimum=0),
@@ -135,6 +156,8 @@ SCHEMA = {
         "reflections": Field(bool, True),
         "ripples": Field(bool, True)}),
     "sun": Field({"direction": Field("vec3", [0.4, 0.3, 1.0])}),
+    # absent: no key in the validated scenario, and frames render as without conditions
+    "conditions": Field(CONDITIONS, absent_none=True, omit_absent=True),
     "transplanter": Field({
         "speed": Field(float, 0.7, minimum=0, maximum=3),
         "start_pass": Field(int, 8, minimum=0),

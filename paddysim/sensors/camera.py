@@ -7,17 +7,21 @@ u = fx X / Z + cx, v = fy Y / Z + cy.
 
 One ``getCameraImage`` call per frame gives colour, depth and the segmentation mask;
 sky, the water's sky reflection (Fresnel-like, by image row) and ripples (a remap of the
-water pixels) are applied in image space afterwards, so they cost no extra render.
+water pixels) are applied in image space afterwards, so they cost no extra render; so are
+a scenario's conditions (light, shadows, glare, haze, exposure:
+:mod:`paddysim.sensors.conditions`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
 from paddysim.scenario.schema import CAMERA
+from paddysim.sensors.conditions import ConditionEffects, Conditions, ShadowCaster
 from paddysim.world.bullet import p, quiet_native_stdout
 from paddysim.world.frustum import Frustum
 
@@ -69,8 +73,13 @@ class Frame:
     @property
     def depth_m(self) -> np.ndarray:
         """Distance along the optical axis (H, W) in metres."""
-        d = self.depth_buffer
-        return FAR * NEAR / (FAR - (FAR - NEAR) * d)
+        return depth_metres(self.depth_buffer)
+
+
+def depth_metres(depth_buffer: np.ndarray) -> np.ndarray:
+    """The renderer's depth buffer values (any shape, 0..1) → depth along the optical
+    axis (m), for the camera's NEAR and FAR planes."""
+    return FAR * NEAR / (FAR - (FAR - NEAR) * depth_buffer)
 
 
 def look_from(world_from_camera: np.ndarray) -> list[float]:
@@ -156,12 +165,24 @@ class Camera:
 
     def __init__(self, client: int, renderer: int, cfg: CameraConfig, water_uid: int,
                  effects: bool = True, ripples: bool = True,
-                 light_direction: tuple[float, float, float] = (0.4, 0.3, 1.0)) -> None:
+                 light_direction: tuple[float, float, float] = (0.4, 0.3, 1.0),
+                 conditions: Conditions | None = None,
+                 shadow_casters: Callable[[], Sequence[ShadowCaster]] | None = None) -> None:
+        """``conditions`` (None: the render as it is) replace the light direction with
+        their sun's and add their image-space effects; ``shadow_casters`` gives the
+        bodies whose shadows they draw."""
         self.client, self.renderer, self.cfg = client, renderer, cfg
         self.K = cfg.intrinsics()
         self.water_uid = water_uid
-        self.effects = ImageEffects(cfg, ripples=ripples) if effects else None
-        self.light_direction = list(light_direction)
+        sky = {} if conditions is None else {
+            k: v for k in ("sky_zenith", "sky_horizon")
+            if (v := getattr(conditions, k)) is not None}
+        self.effects = ImageEffects(cfg, ripples=ripples, **sky) if effects else None
+        self.light_direction = list(light_direction if conditions is None
+                                    else conditions.sun_direction)
+        self.conditions = None if conditions is None else \
+            ConditionEffects(conditions, self.K, cfg.width, cfg.height, depth_metres)
+        self.shadow_casters = shadow_casters
         vfov = 2 * np.degrees(np.arctan(cfg.height / 2 / self.K[1, 1]))
         self._proj = p.computeProjectionMatrixFOV(vfov, cfg.width / cfg.height, NEAR, FAR)
 
@@ -190,6 +211,14 @@ class Camera:
         seg = np.asarray(seg, dtype=np.int32).reshape(cfg.height, cfg.width)
         depth = np.asarray(depth, dtype=np.float32).reshape(cfg.height, cfg.width)
         rgb = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)  # ~70x faster than a strided numpy copy
+        cond = self.conditions
+        if cond is None:
+            if self.effects is not None:
+                rgb = self.effects.apply(rgb, seg, self.water_uid, t)
+            return Frame(index, t, rgb, seg, depth, self.K, world_from_camera)
+        rgb = cond.light(rgb, seg, depth, self.water_uid, world_from_camera,
+                         self.shadow_casters)
         if self.effects is not None:
             rgb = self.effects.apply(rgb, seg, self.water_uid, t)
+        rgb = cond.finish(rgb, seg, depth, self.water_uid, world_from_camera)
         return Frame(index, t, rgb, seg, depth, self.K, world_from_camera)

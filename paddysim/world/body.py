@@ -139,8 +139,9 @@ class KinematicBody:
             elif part.kind == "capsule":
                 col = p.createCollisionShape(p.GEOM_CAPSULE, radius=part.size[0],
                                              height=part.size[1], **kw)
-            elif part.kind == "ellipsoid":
-                col = p.createCollisionShape(p.GEOM_SPHERE, radius=float(min(part.size)), **kw)
+            elif part.kind == "ellipsoid":  # the convex hull of the drawn mesh, not a ball
+                col = p.createCollisionShape(p.GEOM_MESH,
+                                             vertices=part.local_mesh().vertices.tolist(), **kw)
         return p.createMultiBody(0.0, col, vis, [0.0, 0.0, HIDDEN_Z], **kw)
 
     @property

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from paddysim.scenario import Scenario
+from paddysim.sensors import conditions
 from paddysim.sensors.camera import Camera, CameraConfig, Frame
 from paddysim.util.rng import stream
 from paddysim.world import triggers, yielding
@@ -109,9 +110,17 @@ class World:
         self.camera_cfg = CameraConfig(width=cam["width"], height=cam["height"],
                                        hfov_deg=cam["hfov_deg"], mount_height=cam["mount_height"],
                                        pitch_deg=cam["pitch_deg"], rate=cam["rate"])
+        # scene conditions (None without a conditions block: the render as it is); the
+        # machine's and the actors' parts cast their shadows
+        self.conditions = conditions.resolve(d.get("conditions"), d["sun"]["direction"],
+                                             start_yaw, seed)
         self.camera = Camera(cid, self.session.renderer, self.camera_cfg, self.field.water_uid,
                              ripples=bool(fd["ripples"]) and reflect,
-                             light_direction=tuple(d["sun"]["direction"])) if render else None
+                             light_direction=tuple(d["sun"]["direction"]),
+                             conditions=self.conditions,
+                             shadow_casters=lambda: [self.machine_body,
+                                                     *(a.body for a in self.actors)]
+                             ) if render else None
         self.jitter = CameraJitter(cam["jitter_pitch_deg"], cam["jitter_roll_deg"],
                                    stream(seed, "camera-jitter"))
         self.frame_index = 0
@@ -258,25 +267,32 @@ class World:
         return self._uid_to_actor
 
     def min_distances(self, query_radius: float = 3.0) -> np.ndarray:
-        """Closest distance (m) between the machine's body and each actor's body; actors
-        farther than ``query_radius`` m beyond their bounding radius get a centre-based
-        estimate (no PyBullet query).
+        """The gap (m) between the machine's body and each actor's body (N,): the smallest
+        distance between any solid part of the machine (chassis, hood, wheels, planter,
+        float, masts, crossbar, camera) and any solid part of the actor (torso, limbs,
+        head; a buffalo's body, legs, neck and head), 0 when they touch or overlap.
 
-        Near ones are exact: PyBullet closest points over part pairs, taken in order of a
-        lower bound (part centres' distance minus both bounding radii, less a slack for
-        PyBullet's collision margin), stopping once the bound exceeds the best distance
-        found: the same minimum as querying every pair, for a few queries instead of
-        parts x parts."""
+        Exact (PyBullet closest points) where the gap may be ``query_radius`` m or less:
+        part pairs are taken in order of a lower bound (part centres' distance minus both
+        bounding radii, less a slack for PyBullet's collision margin), stopping once the
+        bound exceeds the best distance found — the same minimum as querying every pair,
+        for a few queries instead of parts x parts. Beyond, a lower bound with no query:
+        the actor's root to the machine's footprint rectangle, less the actor's reach
+        (:func:`_reach`), never more than the true gap."""
         st = self.machine.state
+        lo, hi = self._footprint()
         c, s = math.cos(st.yaw), math.sin(st.yaw)
-        cx, cy = st.x + 0.4 * c, st.y + 0.4 * s
         out = np.empty(len(self.actors))
         machine_synced = False
         for i, actor in enumerate(self.actors):
             m = actor.motion
-            approx = math.hypot(m.x - cx, m.y - cy) - 1.7 - actor.radius
-            if approx > query_radius:
-                out[i] = approx
+            dx, dy = m.x - st.x, m.y - st.y
+            ahead, left = c * dx + s * dy, -s * dx + c * dy
+            outside = math.hypot(max(lo[0] - ahead, 0.0, ahead - hi[0]),
+                                 max(lo[1] - left, 0.0, left - hi[1]))
+            bound = outside - _reach(actor)
+            if bound > query_radius:
+                out[i] = bound
                 continue
             if not machine_synced:
                 self.machine_body.set_pose(np.array([st.x, st.y, 0.0]), st.rotation(),
@@ -284,10 +300,23 @@ class World:
                                            solid_only=True)
                 machine_synced = True
             actor.sync(solid_only=True)
-            best = _closest(self.machine_body, actor.body, query_radius + 1.0,
-                            self.session.client)
-            out[i] = max(best, 0.0) if math.isfinite(best) else approx
+            within = query_radius + 1.0
+            best = _closest(self.machine_body, actor.body, within, self.session.client)
+            # none within reach of the query: the gap is more than ``within``
+            out[i] = max(best, 0.0) if math.isfinite(best) else max(bound, within)
         return out
+
+    def _footprint(self) -> tuple[np.ndarray, np.ndarray]:
+        """The machine's footprint: (ahead, left) corners (2,), (2,) m of the rectangle
+        around its solid parts in the machine frame, widened by ``_FOOTPRINT_SLACK``."""
+        if getattr(self, "_footprint_box", None) is None:
+            body = self.machine_body
+            pts = [body.parts[i].sample_points()[0] @ self._machine_rot[i].T
+                   + self._machine_pos[i] for i in body.solid_parts.tolist()]
+            xy = np.concatenate(pts)[:, :2]
+            self._footprint_box = (xy.min(axis=0) - _FOOTPRINT_SLACK,
+                                   xy.max(axis=0) + _FOOTPRINT_SLACK)
+        return self._footprint_box
 
     def close(self) -> None:
         self.session.close()
@@ -302,6 +331,20 @@ class World:
 #: m subtracted from the part-pair lower bound in :func:`_closest`: PyBullet's collision
 #: margin and the tessellation of the bounding radii's sample points.
 _BOUND_SLACK = 0.1
+
+#: m added around the machine's footprint: the tessellation of its capsules' sample points.
+_FOOTPRINT_SLACK = 0.03
+
+#: an actor's horizontal reach from its root (m) per unit of its height (a farmer's
+#: standing height, a buffalo's shoulder height), over every posture and gait phase: a
+#: bound with a margin over the largest reach of the parts as built (0.43 x height for a
+#: farmer, 1.17 x shoulder height for a buffalo), checked in the tests.
+_REACH_PER_HEIGHT = {"farmer": 0.5, "buffalo": 1.3}
+
+
+def _reach(actor: Actor) -> float:
+    """How far (m, horizontally) an actor's solid parts can be from its root."""
+    return _REACH_PER_HEIGHT[actor.kind] * actor.height
 
 
 def _closest(a, b, within: float, client: int) -> float:

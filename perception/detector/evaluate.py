@@ -104,10 +104,9 @@ def evaluate(detector, data_dir: str | list[str], max_images: int | None = None)
 
 
 def main(args: argparse.Namespace) -> int:
+    from perception.build import detector_runtime, onnx_yolo
     from perception.detector import Detector
     from perception.detector.detector import check_precision
-
-    from perception.build import detector_runtime, onnx_yolo
 
     runtime = "onnxruntime" if args.precision == "int8" else getattr(args, "runtime", "torch")
     runtime = detector_runtime(runtime, args.precision)

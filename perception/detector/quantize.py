@@ -72,8 +72,13 @@ def quantize_int8(weights: str | os.PathLike, out: str | os.PathLike, data_dirs:
     min/max did no better."""
     try:
         import onnx
-        from onnxruntime.quantization import (CalibrationDataReader, CalibrationMethod,
-                                              QuantFormat, QuantType, quantize_static)
+        from onnxruntime.quantization import (
+            CalibrationDataReader,
+            CalibrationMethod,
+            QuantFormat,
+            QuantType,
+            quantize_static,
+        )
         from onnxruntime.quantization.shape_inference import quant_pre_process
     except ImportError:
         raise InputError("int8 quantization needs the optional packages: pip install onnx "

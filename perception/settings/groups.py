@@ -42,7 +42,7 @@ DETECTOR = Group("detector", "the detector of the stack (not the simulator's ora
                          "needs a CPU with native bfloat16); int8 (onnxruntime, the weights' "
                          "NAME-int8.onnx made by perception export onnx --int8)",
                          choices=("fp32", "bf16", "int8")),
-    "runtime": Setting("choice", "torch", "yolo only: run the weights in torch, or export "
+    "runtime": Setting("choice", "auto", "yolo only: run the weights in torch, or export "
                        "them to ONNX and run onnxruntime; auto = onnxruntime where it is "
                        "installed (CPU, fp32 or int8), else torch",
                        choices=("torch", "onnxruntime", "auto")),
@@ -62,7 +62,7 @@ ENCODER = Group("encoder", "the appearance descriptor of the tracker", {
     "threads": Setting("int", 1, "threads of the CNN (torch's, process-wide; "
                        "onnxruntime's intra-op threads with that runtime)", minimum=1,
                        maximum=256, nullable=True),
-    "runtime": Setting("choice", "torch", "cnn only: run the weights in torch or export "
+    "runtime": Setting("choice", "auto", "cnn only: run the weights in torch or export "
                        "them to ONNX and run onnxruntime (same descriptors to 1e-4 cosine, "
                        "faster; see perception bench encoder); auto = onnxruntime where it "
                        "is installed, else torch",

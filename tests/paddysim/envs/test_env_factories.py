@@ -86,25 +86,27 @@ def _digest(kwargs: dict, actions: list, seed: int) -> tuple[str, int]:
 
 
 # each expected digest was recorded on the env before its modes came from the registries
-# (floats to 6 significant digits)
+# (floats to 6 significant digits), and again when info gained the contact keys and
+# distances became body gaps (lower bounds far off): observations the same, rewards the
+# same but three steps of the ghost case (the ellipsoid hulls, a centimetre nearer)
 CASES = {
     "ground_truth-continuous": (
         {"scenario": "crossing_farmer"}, _continuous(30), 3,
-        "b72a472d9902fa6a27d2f95b34a65fd1568664a1db7b8cd5ee8b3ed4c142de62", 30),
+        "67bef7570ce7ad3656eadfeff1ebe708da07889af0fbc36a58db934a986d81f6", 30),
     "ground_truth-discrete-memory-delay": (
         {"scenario": "head_on_approach", "action": "discrete", "memory": True,
          "action_delay": 2}, _discrete(30), 1,
-        "62a319a716b1c948d1e3b98b5971ed6010baa7e4b691d30d4adaabbd8640cfe4", 30),
+        "8428f13c04968c94da050b842dc0d6b33d6efbd69ef4ba7c8f000e980d9b2941", 30),
     "pem-continuous-memory": (
         {"scenario": "head_on_approach", "obs": "pem", "memory": True}, _continuous(30), 2,
-        "8efc364c373b75628f653dc56aad83feede90b42fa86cc92b3032db247b6e4aa", 30),
+        "ad134f48edf5fdca009bea161688b9993d9c47a42c6de5b4121573aecd6eef17", 30),
     "pem-discrete": (
         {"scenario": "crossing_farmer", "obs": "pem", "action": "discrete"}, _discrete(30), 4,
-        "15a381a8b96e89cefe424b7f743df2c1c3e4bc35e7a9db9d8407c9225e813552", 30),
+        "143857ae89cec34da94bf83a693ddaca4795e9460c76393dd3e96d66bb521655", 30),
     "pem-discrete-memory-ghost": (  # the blind-zone memory holds a ghost from step 118
         {"scenario": "head_on_approach", "obs": "pem", "action": "discrete", "memory": True},
         _discrete(130), 1,
-        "96e65b67da9e088cd4089477d4c75c558ab7dc5c803de7dbf3e9c303207f23dc", 130),
+        "01809ff127278dfbfcaff5ac22ccc814ed4cfce1db97c7c1670723b515ed6122", 130),
 }
 
 

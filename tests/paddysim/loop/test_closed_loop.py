@@ -168,6 +168,15 @@ def test_overlapped_perception_gives_the_same_outputs_as_inline(tmp_path):
         assert (tmp_path / "inline" / name).read_bytes() == (tmp_path / "over" / name).read_bytes()
     assert a["tracking"] == b["tracking"] and b["timing"]["overlapped"] is True
     assert b["timing"]["detect_ms"] >= 0.0
+    # where each core's time went: the main process's parts add up to the loop's wall time
+    # per frame (to the resolution of the clock), and the worker was busy on every frame
+    for timing in (a["timing"], b["timing"]):
+        main = timing["main_ms"]
+        assert set(main) == {"source", "perception", "output"}
+        assert sum(main.values()) == pytest.approx(1000 / timing["e2e_fps"], rel=0.02)
+    worker = b["timing"]["worker_ms"]
+    assert worker["busy"] > 0 and worker["idle"] >= 0
+    assert "worker_ms" not in a["timing"]
 
 
 @pytest.mark.slow

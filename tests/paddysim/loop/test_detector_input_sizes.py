@@ -71,7 +71,7 @@ def test_a_bad_runtime_names_the_setting() -> None:
     with pytest.raises(InputError, match="detector.runtime: 'tensorrt'"):
         build_detector(cfg)  # and the builder, given a dict that skipped the schema
     cfg = merge_config({"detector": {"runtime": "onnxruntime", "precision": "bf16"}})["detector"]
-    with pytest.raises(InputError, match="fp32 only"):
+    with pytest.raises(InputError, match="fp32 or int8"):
         build_detector(cfg)
 
 

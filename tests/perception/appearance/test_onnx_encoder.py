@@ -71,7 +71,7 @@ def test_onnxruntime_matches_torch_to_1e4_cosine_and_exports_once(monkeypatch) -
 def test_bad_runtime_and_missing_onnxruntime_are_input_errors(tmp_path, monkeypatch) -> None:
     with pytest.raises(InputError, match="encoder.runtime"):
         merge_config({"encoder": {"runtime": "tensorrt"}})
-    assert merge_config({})["encoder"]["runtime"] == "torch"
+    assert merge_config({})["encoder"]["runtime"] == "auto"
     weights = tmp_path / "tiny.pt"
     AppearanceEncoder.new({"input_hw": [32, 16], "widths": [4, 8, 8], "dim": 8}).save(weights)
     with pytest.raises(InputError, match="encoder.runtime: 'tensorrt'"):
@@ -80,6 +80,10 @@ def test_bad_runtime_and_missing_onnxruntime_are_input_errors(tmp_path, monkeypa
     monkeypatch.setitem(sys.modules, "onnxruntime", None)
     with pytest.raises(InputError, match="onnxruntime is not installed"):
         build_encoder(_cfg("onnxruntime", weights))
+    # auto: torch where onnxruntime cannot be imported
+    assert build.encoder_runtime("auto") == "torch"
+    assert build.detector_runtime("auto") == "torch"
+    assert type(build_encoder(_cfg("auto", weights))[0]).__name__ == "AppearanceEncoder"
 
 
 def test_a_foreign_onnx_file_is_refused(tmp_path) -> None:

@@ -16,8 +16,7 @@ onnx = pytest.importorskip("onnx")
 from perception import assets  # noqa: E402
 from perception.boxes import iou_xyxy  # noqa: E402
 from perception.build import build_detector, default_config, detector_runtime  # noqa: E402
-from perception.detector.quantize import (_float_ends, file_sha256, int8_path,  # noqa: E402
-                                          quantize_int8)
+from perception.detector.quantize import _float_ends, file_sha256, int8_path, quantize_int8  # noqa: E402
 from perception.errors import InputError  # noqa: E402
 
 WEIGHTS = assets.DETECTOR_WEIGHTS

@@ -1,0 +1,25 @@
+description: The crossing of crossing_farmer under an overcast sky, with dim grey light, no shadows or glare, muted colours and a little sensor noise.
+seed: 7
+duration: 12.0
+tags: [conditions]
+camera: {rate: 10}
+transplanter: {speed: 0.7, start_pass: 8, start_along: 10.0}
+# the look: a preset of paddysim.sensors.conditions; keys beside it replace the preset's
+conditions: {preset: overcast}
+actors:
+  - kind: farmer
+    height: 1.7
+    hat: true
+    start: [11.0, -5.0]
+    heading: 90
+    script:
+      - walk_to: [11.0, 5.0]
+        speed: 0.9
+      - pause: 2.0
+# regression gates with the shipped 4:3 detector, the shipped encoder and deep SORT, measured
+# on this file (mIoU 0.802, IDF1 0.982, HOTA 0.728, IDSW 0) minus a margin (0.03; IDSW kept at 0)
+expect:
+  detection.mIoU: {min: 0.77}
+  tracking.IDF1: {min: 0.95}
+  tracking.IDSW: {max: 0}
+  tracking.HOTA: {min: 0.70}
