@@ -18,8 +18,8 @@ from paddysim.sensors.ego_motion import EgoMotion
 from paddysim.util.rng import stream
 from perception import assets
 from perception import build as perception_build
-from perception.build import merge_config as _merge
 from perception.build import detector_runtime, encoder_runtime, set_dotted
+from perception.build import merge_config as _merge
 from perception.errors import InputError
 from perception.plugins import with_plugin_record
 from perception.settings import PERCEPTION, Group, defaults
