@@ -41,6 +41,8 @@ HELDOUT3_IMAGES, HELDOUT3_SEED = 300, 5001
 POOL43_IMAGES, POOL43_SEEDS = 4800, (12, 13)
 SIZE43, EPOCHS43, STEPS43, LR43 = "512x384", 6, 560, "5e-4"
 HELDOUT4_SEED = 5002
+# int8: static quantization of the shipped weights, calibrated on frames of unseen scenes
+CALIB_IMAGES, CALIB_SEED, CALIB_USED = 200, 41, 64
 # the look-alike appearance encoder: fine-tuned from the `encoder` step's file on crops of
 # look-alike scenes, scored on look-alike scenes of an unseen seed and in the closed loop
 REID_IMAGES, REID_SEED = 2400, 21
@@ -57,6 +59,7 @@ SHIPPED: dict[str, tuple[str, str]] = {
     "yolov3-lite.pt": ("lite", "yolov3-lite/best.pt"),
     "yolov3-lite-loss.png": ("lite", "yolov3-lite/loss.png"),
     "encoder.pt": ("encoder-lookalike", "encoder-lookalike/encoder.pt"),
+    "yolov3-paddy-lite-int8.onnx": ("int8-43", "yolov3-paddy-lite-43/best-int8.onnx"),
 }
 
 
@@ -167,6 +170,18 @@ def steps(data: Path) -> dict[str, list[str]]:
                                           sim43),
         "heldout-4-eval-43": evaluate_cmd(data, "heldout-4-eval-43.json", "heldout-4", sim,
                                           sim43),
+        # int8 of the shipped file (detector.precision int8), and its held-out cost
+        "calib-41": [*dataset_cmd(data, CALIB_IMAGES, "calib-41", CALIB_SEED, 5),
+                     "--format", "yolo"],
+        "int8-43": [pc, "export", "onnx", "--weights", sim43, "--out",
+                    str(data / "yolov3-paddy-lite-43" / "best-int8.onnx"), "--int8",
+                    "--calibrate", str(data / "calib-41"), "--calibration-images",
+                    str(CALIB_USED)],
+        **{f"heldout-{n}-eval-{precision}-ort": [
+            pc, "evaluate", "--weights", sim43, "--data", str(data / f"heldout-{n}"),
+            "--precision", precision, "--runtime", "onnxruntime", "--json",
+            str(data / f"heldout-{n}-eval-{precision}-ort.json")]
+           for n in (3, 4) for precision in ("fp32", "int8")},
         # the appearance encoder: the first file, then the look-alike fine-tuning
         "encoder": [pc, "train-encoder", "--crops", str(data / "train" / "crops"), "--out",
                     str(data / "encoder"), "--epochs", "15", "--threads", "1", "--quiet"],

@@ -57,6 +57,35 @@ def _heldout(data: Path, log: dict, seed: int, n: int, w: int, h: int) -> list[s
             _eval_row(f"**this file ({w}×{h})**", res[-1]), ""]
 
 
+def _int8(data: Path, log: dict) -> list[str]:
+    """The int8 model's held-out cost beside fp32 under onnxruntime (steps
+    ``heldout-N-eval-{fp32,int8}-ort``), with the commands that made and scored it."""
+    rows, commands = [], []
+    for seed, n in ((5001, 3), (5002, 4)):
+        paths = [data / f"heldout-{n}-eval-{p}-ort.json" for p in ("fp32", "int8")]
+        if not all(p.exists() for p in paths):
+            continue
+        fp32, int8 = (json.loads(p.read_text())["results"][0] for p in paths)
+        rows += [_eval_row(f"seed {seed}, fp32 (onnxruntime)", fp32),
+                 _eval_row(f"seed {seed}, **int8**", int8),
+                 f"| seed {seed}, int8 − fp32 | {int8['mIoU'] - fp32['mIoU']:+.3f} | "
+                 f"{int8['mIoU_matched'] - fp32['mIoU_matched']:+.3f} | "
+                 f"{int8['AP50'] - fp32['AP50']:+.3f} | | | | | |"]
+        commands += [log.get(f"heldout-{n}-eval-{p}-ort", {}).get(
+            "command", f"make models (step heldout-{n}-eval-{p}-ort)") for p in ("fp32", "int8")]
+    if not rows:
+        return []
+    made = log.get("int8-43", {}).get("command", "make models (step int8-43)")
+    calib = log.get("calib-41", {}).get("command", "make models (step calib-41)")
+    return ["**int8** (`yolov3-paddy-lite-int8.onnx`, `--set detector.precision=int8`): the "
+            "network in int8 under onnxruntime, static quantization (per-channel weights, "
+            "per-tensor activations from min/max over 64 calibration frames of unseen "
+            "scenes), the stem convolution and the two output convolutions kept float. "
+            f"Made with `{made}` from `{calib}`; scored with "
+            + ", ".join(f"`{c}`" for c in commands) + ":", "", *_EVAL_HEAD, *rows, "",
+            "Its speed beside fp32: `perception bench detector` (`runtimes.one_thread`).", ""]
+
+
 def write_43_card(data: Path, out: Path, log: dict) -> bool:
     """Write ``out/yolov3-paddy-lite.md`` from ``data/yolov3-paddy-lite-43``; False when
     the stage has not run (nothing is written then). Copies no weights: ``SHIPPED`` in
@@ -102,6 +131,7 @@ def write_43_card(data: Path, out: Path, log: dict) -> bool:
             "", *_epoch_rows(stage / "last.pt"), "",
             *_heldout(data, log, 5001, 3, w, h),
             *_heldout(data, log, 5002, 4, w, h),
+            *_int8(data, log),
             f"The closed-loop comparison with the 416 px file, speed, box edges and the "
             f"probes measured beside this file (each with its command): [{NOTES}]({NOTES}).",
         ],
@@ -110,7 +140,10 @@ def write_43_card(data: Path, out: Path, log: dict) -> bool:
             "`make models` (runs `python -m experiments.models`; about 4 h on 2 CPU cores), "
             "or this stage alone once its inputs exist: `python -m experiments.models --step "
             "data-12 --step data-13 --step paddy-lite-43 --step heldout-3 --step heldout-4 "
-            "--step heldout-3-eval-43 --step heldout-4-eval-43`.",
+            "--step heldout-3-eval-43 --step heldout-4-eval-43`; the int8 file: `--step "
+            "calib-41 --step int8-43 --step heldout-3-eval-fp32-ort --step "
+            "heldout-3-eval-int8-ort --step heldout-4-eval-fp32-ort --step "
+            "heldout-4-eval-int8-ort`.",
         ],
     }
     (out / "yolov3-paddy-lite.md").write_text(card_text(TITLE, sections))

@@ -215,8 +215,10 @@ def _denormals(size: tuple[int, int], rounds: int, repeats: dict[str, int],
 
 def _time_runtimes(size: tuple[int, int], frame: np.ndarray, repeats: int,
                    threads: int) -> dict | None:
-    """End-to-end ms of the lite model (trained where shipped) under torch and
-    onnxruntime, in alternation."""
+    """End-to-end ms of the lite model (trained where shipped) under torch, onnxruntime
+    and, where the shipped int8 model belongs to the shipped weights at this input size,
+    onnxruntime int8, in alternation: at ``threads`` threads and at one (the overlapped
+    loop's worker runs the detector on one core beside the renderer)."""
     try:
         import onnx  # noqa: F401
         import onnxruntime  # noqa: F401
@@ -226,23 +228,48 @@ def _time_runtimes(size: tuple[int, int], frame: np.ndarray, repeats: int,
 
     from perception.detector.export import export_onnx
     from perception.detector.onnx_detector import OnnxDetector
+    from perception.detector.quantize import check_source, int8_path
     from perception.detector.weights import save_weights
 
     name = "yolov3-paddy-lite"
+    out: dict = {"weights": "trained" if trained_weights(name) else "random"}
     with tempfile.TemporaryDirectory(prefix="bench-onnx-") as tmp:
         source = trained_weights(name)
         if source is None:
             source = Path(tmp) / "lite.pt"
             save_weights(_model(name, size), source, ["person", "water_buffalo"])
         model = load_weights(source, expected_config=name)[0]
-        ort = OnnxDetector(export_onnx(source, Path(tmp) / "lite.onnx", img_size=size),
-                           threads=threads)
-    det = Detector(model, input_size=size[0], input_height=size[1])
-    torch_ms, ort_ms = _time_pair([lambda: det.detect(frame), lambda: ort.detect(frame)], repeats)
-    return {"weights": "trained" if trained_weights(name) else "random",
-            "e2e_ms_per_frame_640x480": {"torch": round(torch_ms, 2),
-                                         "onnxruntime": round(ort_ms, 2)},
-            "ratio_torch_over_onnxruntime": round(torch_ms / ort_ms, 3)}
+        fp32 = export_onnx(source, Path(tmp) / "lite.onnx", img_size=size)
+        int8 = int8_path(source)
+        if int8.is_file():
+            probe = OnnxDetector(int8, threads=1)
+            try:
+                check_source(int8, probe.metadata, source, "bench")
+                usable = (probe.input_size, probe.input_height) == tuple(size)
+            except InputError:
+                usable = False
+            if not usable:
+                int8 = None
+        else:
+            int8 = None
+        for label, n in (("e2e_ms_per_frame_640x480", threads), ("one_thread", 1)):
+            torch.set_num_threads(n)
+            detectors = {"torch": Detector(model, input_size=size[0], input_height=size[1]),
+                         "onnxruntime": OnnxDetector(fp32, threads=n)}
+            if int8 is not None:
+                detectors["onnxruntime_int8"] = OnnxDetector(int8, threads=n)
+            runs = {k: (lambda d=d: d.detect(frame)) for k, d in detectors.items()}
+            medians = _time_pair(list(runs.values()), repeats)
+            out[label] = {k: round(v, 2) for k, v in zip(runs, medians, strict=True)}
+        torch.set_num_threads(threads)
+    both = out["e2e_ms_per_frame_640x480"]
+    out["ratio_torch_over_onnxruntime"] = round(both["torch"] / both["onnxruntime"], 3)
+    one = out["one_thread"]
+    out["one_thread_ratio_torch_over_onnxruntime"] = round(one["torch"] / one["onnxruntime"], 3)
+    if "onnxruntime_int8" in one:
+        out["one_thread_ratio_fp32_over_int8"] = round(one["onnxruntime"] /
+                                                       one["onnxruntime_int8"], 3)
+    return out
 
 
 def _describe(name: str, size: tuple[int, int]) -> dict:
