@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test test-fast lint bench models clean
+.PHONY: run test test-fast lint bench models clean browser
 
 # The venv: the project (editable) with its dev tools and every optional extra, so that
 # the suite tests them all (the ONNX runtime of the onnx:FILE detector, stable-baselines3
@@ -26,8 +26,16 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/paddysim run scenario crossing_farmer
 
+# headless Chromium for the browser test of report.html: the Debian packages, installed
+# when missing and apt-get runs as root; otherwise that test skips and the rest runs
+browser:
+	@command -v chromium >/dev/null && command -v chromedriver >/dev/null || \
+	{ command -v apt-get >/dev/null && [ "$$(id -u)" = 0 ] && { apt-get update -qq || true; } && \
+	  apt-get install -y -qq --no-install-recommends chromium chromium-driver; } || \
+	echo "make: no chromium/chromedriver (needs apt-get as root): the browser test skips"
+
 # both cores (pytest-xdist); tests/conftest.py starts the slow end-to-end tests first
-test: $(STAMP)
+test: $(STAMP) browser
 	$(BIN)/python -m pytest -n 2
 
 test-fast: $(STAMP)

@@ -22,12 +22,15 @@ _COMMAND_MODULES = (
     "paddysim.commands.dataset",
     "paddysim.commands.eval_policy",
     "paddysim.commands.sweep",
+    "paddysim.commands.detection_area",
+    "paddysim.commands.benchmark",
     "paddysim.commands.pem",
     "paddysim.commands.train_policy",
     "paddysim.commands.misses",
     "paddysim.commands.audit",
     "paddysim.commands.settings",
     "paddysim.commands.results",
+    "paddysim.commands.report",
 )
 
 

@@ -9,7 +9,8 @@
   envs (autoreset included), total env steps per second, and the scaling over ``single``.
 - ``pem``: as ``single`` with ``obs="pem"`` (tracks-like observations sampled through the
   shipped perception error model). Goal: >= 1,500 steps/s.
-- ``tracks``: one env with ``obs="tracks"`` (rendering, detector, deep SORT), for scale.
+- ``tracks``: one env with ``obs="tracks"`` (rendering, detector, deep SORT: the mode the
+  error-model and benchmark work spend their compute in). Goal: >= 25 steps/s.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from paddysim.bench.common import emit, machine
 
 GOAL_STEPS_PER_S = 2000.0
 GOAL_PEM_STEPS_PER_S = 1500.0
+GOAL_TRACKS_STEPS_PER_S = 25.0
 SCENARIO = "crossing_farmer"
 
 
@@ -77,18 +79,29 @@ def vector(kind: str, steps: int, n: int = 2) -> dict:
 
 
 def tracks(steps: int) -> dict:
+    """One env with real perception every step: steps/s after three warm-up steps (the
+    stack's first calls), and the median ms per step."""
     env = _make("tracks")
     action = np.array([env.cruise_speed, 0.0], np.float32)
     env.reset(seed=0)
+    for _ in range(3):
+        env.step(action)
+    times = []
     t0 = time.perf_counter()
     for _ in range(steps):
+        t = time.perf_counter()
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             env.reset()
+        times.append(time.perf_counter() - t)
     elapsed = time.perf_counter() - t0
     detector = env.perception.kind
     env.close()
-    return {"steps": steps, "steps_per_s": round(steps / elapsed, 2), "detector": detector}
+    rate = steps / elapsed
+    return {"steps": steps, "steps_per_s": round(rate, 2),
+            "median_ms_per_step": round(1000 * float(np.median(times)), 2),
+            "detector": detector, "goal_steps_per_s": GOAL_TRACKS_STEPS_PER_S,
+            "met": rate >= GOAL_TRACKS_STEPS_PER_S}
 
 
 def main(args: argparse.Namespace) -> int:
@@ -118,7 +131,7 @@ def main(args: argparse.Namespace) -> int:
         "async_2": asyn,
         "scaling": {"sync_over_single": round(sync["steps_per_s"] / one["steps_per_s"], 3),
                     "async_over_single": round(asyn["steps_per_s"] / one["steps_per_s"], 3)},
-        "tracks": tracks(max(steps // 100, 10)),
+        "tracks": tracks(max(steps // 50, 20)),
         "goal": {"single_steps_per_s": GOAL_STEPS_PER_S,
                  "met": one["steps_per_s"] >= GOAL_STEPS_PER_S},
         "machine": machine(),

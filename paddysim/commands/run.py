@@ -78,6 +78,9 @@ def main(args: argparse.Namespace) -> int:
         out = _out_dir(args, scenario)
         perception = make_perception(config, scenario.seed, args.overlap)
         report = runner.run(scenario, out, options, perception, overwrite=args.overwrite)
+    from paddysim.report import write_report_after
+
+    write_report_after(out)  # the run folder is complete and in place: its page beside it
     files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     print_summary(report, out, files)
     return 0

@@ -70,6 +70,9 @@ def main(args: argparse.Namespace) -> int:
     with staged_dir(out, args.overwrite) as work:  # in place only when the suite is done
         results = suite.run_suite(scenarios, work, config, options)
         suite.write_outputs(results, work, _junit_path(args.junit, out, work))
+        from paddysim.report import write_report_after
+
+        write_report_after(work, out.name)  # staged: the pages arrive with the rest
     print(suite.table(results))
     fails = suite.failures(results)
     for line in fails:
@@ -97,6 +100,9 @@ def _compare(args: argparse.Namespace, scenarios: list, out: Path, config: dict,
     key, values = compare.parse_compare(args.compare, config)
     with staged_dir(out, args.overwrite) as work:
         data = compare.run_compare(scenarios, work, config, options, key, values)
+        from paddysim.report import write_report_after
+
+        write_report_after(work, out.name)
     print(compare.markdown(data))
     print(f"comparison: {out / 'compare.md'}")
     return 1 if any(t["errors"] for t in data["totals"]) else 0
