@@ -1,0 +1,20 @@
+description: A farmer waits 5 m left of the lane centre and hurries across (1.2 m/s) when the machine (1.0 m/s) comes within 5.5 m.
+seed: 101
+duration: 60.0
+tags: [hazard, crossing]
+camera: {rate: 10}
+transplanter: {speed: 1.0, start_pass: 8, start_along: 10.0}
+actors:
+  - kind: farmer
+    height: 1.65
+    hat: true
+    start: [14.0, 5.0]
+    heading: -90
+    script:
+      # starts when its distance to the machine's footprint (m) falls below 5.5: the same
+      # geometry at every machine speed; a machine that does not brake meets it at 0.7 and
+      # 1.0 m/s, and at 0.4 m/s arrives after it has crossed
+      - walk_to: [14.0, -4.0]
+        speed: 1.2
+        when: {distance_to_machine: {lt: 5.5}}
+      - pause: 2.0

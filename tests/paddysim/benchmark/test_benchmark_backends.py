@@ -1,0 +1,61 @@
+"""The benchmark's backends give the same episode rows (wall time aside)."""
+
+from __future__ import annotations
+
+import pytest
+
+from paddysim.envs.config import merge
+from paddysim.hazard.benchmark_backends import ProcessBackend, SerialBackend, make_backend
+from paddysim.hazard.benchmark_cases import BENCHMARK_DIR
+from paddysim.hazard.benchmark_episode import EpisodeSpec
+from paddysim.sweep.backends import ray_available
+from perception.errors import InputError
+
+
+def _specs(seeds=(0,)):
+    config = merge({"time_limit": 60.0, "randomize": {"max_delay": 0.0}})
+    return [EpisodeSpec("walking_along_lane", str(BENCHMARK_DIR / "v1" /
+                                                  "walking_along_lane.yaml"),
+                        "hazard", s, "ground_truth", "stop_until_clear", config)
+            for s in seeds]
+
+
+def _same(a: dict, b: dict) -> None:
+    assert {k: v for k, v in a.items() if k != "wall_s"} == \
+        {k: v for k, v in b.items() if k != "wall_s"}
+
+
+@pytest.mark.slow
+def test_process_backend_rows_equal_serial_ones():
+    specs = _specs((0, 1))
+    serial = {r["key"]: r for r in SerialBackend().run(specs)}
+    pooled = {r["key"]: r for r in ProcessBackend(2).run(specs)}
+    assert set(serial) == set(pooled) == {"walking_along_lane/seed0", "walking_along_lane/seed1"}
+    for key, row in serial.items():
+        assert row["status"] == "ok", row
+        _same(row, pooled[key])
+
+
+def test_a_failing_episode_is_a_failed_row():
+    spec = EpisodeSpec("x", "/no/such/case.yaml", "hazard", 0, "ground_truth",
+                       "stop_until_clear", merge(None))
+    (row,) = SerialBackend().run([spec])
+    assert row["status"] == "failed" and "no such scenario file" in row["error"]
+    assert row["key"] == "x/seed0"
+
+
+def test_unknown_backend_or_stray_address_is_bad_input():
+    with pytest.raises(InputError, match="serial, process, ray"):
+        make_backend("cluster")
+    with pytest.raises(InputError, match="--backend ray"):
+        make_backend("process", address="auto")
+
+
+@pytest.mark.ray
+@pytest.mark.slow
+@pytest.mark.skipif(not ray_available(), reason="ray is not installed")
+def test_ray_backend_rows_equal_serial_ones():
+    specs = _specs()
+    (serial,) = SerialBackend().run(specs)
+    (remote,) = make_backend("ray", workers=1).run(specs)
+    _same(serial, remote)
