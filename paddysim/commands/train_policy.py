@@ -1,6 +1,10 @@
 """`paddysim train-policy --algo ppo --obs pem|ground_truth --scenarios A,B --steps N --out
 DIR [--resume] [--set KEY=VALUE]…`: train an avoidance policy (stable-baselines3, the
-optional extra ``paddysim[rl]``); evaluate it with ``paddysim eval-policy DIR/policy.zip``."""
+optional extra ``paddysim[rl]``); evaluate it with ``paddysim eval-policy DIR/policy.zip``.
+
+``--set action=continuous_normalized --set obs_layout=flat`` trains on the spaces a learner
+expects (a ``[-1, 1]`` action box, one observation vector); they are recorded in the
+policy's ``paddysim.json`` and eval-policy sets them up again."""
 
 from __future__ import annotations
 
@@ -24,7 +28,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--checkpoint-every", type=positive(int), default=10_000)
     p.add_argument("--resume", action="store_true", help="go on from DIR's newest checkpoint")
     p.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
-                   help="env setting, e.g. action=discrete or perception.pem=FILE")
+                   help="env setting, e.g. action=discrete, action=continuous_normalized, "
+                        "obs_layout=flat or perception.pem=FILE")
     p.add_argument("--obs-scaling", choices=["bounds", "bounds_no_box", "bounds_positions",
                                              "none"], default="bounds",
                    help="bounds: each feature divided by its space's bound (into -1..1); "
@@ -93,7 +98,10 @@ def main(args: argparse.Namespace) -> int:
             for k in parts[:-1]:
                 node = node.setdefault(k, {})
             node[parts[-1]] = parse_value(value)
-    merge(config, scenario=scenarios[0], obs=args.obs)  # bad values fail before training
+    checked = merge(config, scenario=scenarios[0], obs=args.obs)  # fails before training
+    if args.init_from is not None and checked["obs_layout"] != "dict":
+        raise InputError(f"--init-from {args.init_from}: behaviour cloning reads the dict "
+                         "observation; drop --set obs_layout=flat")
     from paddysim.rl.train import train
 
     summary = train(Path(args.out), scenarios, args.obs, args.steps, config, args.seed,

@@ -8,6 +8,10 @@ speed in m/s, lateral offset of the followed path in m, + = left). The env appli
 
 - ``continuous``: ``Box([0, -L], [v_max, L], (2,), float32)``, L = ``max_lateral_offset``;
   an action outside the box is clipped to it.
+- ``continuous_normalized``: ``Box(-1, 1, (2,), float32)``, the same command for a
+  learner that expects a symmetric, normalised box: ``a`` maps affinely onto the physical
+  box, speed = (a0 + 1) / 2 * v_max, offset = a1 * L (so -1, 0, 1 give the minimum, the
+  middle and the maximum of each); an action outside [-1, 1] is clipped first.
 - ``discrete``: ``Discrete(3)``: 0 go (the cruise speed), 1 slow (``slow_fraction`` of it),
   2 stop; no offset.
 
@@ -66,6 +70,30 @@ class ContinuousAction(ActionType):
         return float(a[0]), float(a[1])
 
 
+class NormalizedContinuousAction(ContinuousAction):
+    """``Box(-1, 1, (2,))`` mapped affinely onto :class:`ContinuousAction`'s physical box:
+    -1 → its low, 1 → its high (speed 0..v_max m/s, offset -L..L m)."""
+
+    name = "continuous_normalized"
+
+    def __init__(self, env, config: dict) -> None:
+        super().__init__(env, config)
+        self.physical = self._space
+        self._space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+
+    def physical_command(self, action: Any) -> np.ndarray:
+        """The physical (speed m/s, offset m) of a normalised ``action`` (2,), clipped to
+        [-1, 1] first; float64 (2,)."""
+        a = np.clip(np.asarray(action, np.float64).reshape(2), -1.0, 1.0)
+        low = self.physical.low.astype(np.float64)
+        high = self.physical.high.astype(np.float64)
+        return low + (a + 1.0) * 0.5 * (high - low)
+
+    def act(self, action: Any) -> tuple[float, float]:
+        speed, offset = self.physical_command(action)
+        return float(speed), float(offset)
+
+
 class DiscreteAction(ActionType):
     """``Discrete(3)``: go (cruise speed), slow (``slow_fraction`` of it), stop; offset 0."""
 
@@ -85,6 +113,7 @@ class DiscreteAction(ActionType):
 ACTIONS: dict[str, type[ActionType]] = {
     ContinuousAction.name: ContinuousAction,
     DiscreteAction.name: DiscreteAction,
+    NormalizedContinuousAction.name: NormalizedContinuousAction,
 }
 
 

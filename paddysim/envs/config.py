@@ -12,7 +12,7 @@ typo never silently falls back to a default.
 from __future__ import annotations
 
 from paddysim.envs.action import ACTIONS
-from paddysim.envs.observation import OBSERVATIONS
+from paddysim.envs.observation import LAYOUTS, OBSERVATIONS
 from perception.settings import Group, Setting, defaults, validate
 
 OBS_MODES = tuple(OBSERVATIONS)  # the registries' keys: one list of the modes
@@ -57,8 +57,15 @@ ENV = Group("env", "the PaddyAvoid environment (gymnasium.make kwargs or its con
     "scenario": Setting("str", "crossing_farmer", "a shipped scenario name, a family or the "
                         "path of a scenario file"),
     "obs": Setting("choice", "ground_truth", "observation mode", choices=OBS_MODES),
-    "action": Setting("choice", "continuous", "continuous: Box(speed, lateral offset); "
-                      "discrete: go / slow / stop", choices=ACTION_KINDS),
+    "action": Setting("choice", "continuous", "continuous: Box(speed, lateral offset) in "
+                      "m/s, m; continuous_normalized: the same on Box(-1, 1), mapped "
+                      "affinely (-1 = 0 m/s / -max_lateral_offset, 1 = v_max / "
+                      "+max_lateral_offset); discrete: go / slow / stop",
+                      choices=ACTION_KINDS),
+    "obs_layout": Setting("choice", "dict", "feature modes: dict (obstacles, machine, "
+                          "memory) or flat: one Box vector of those parts in that order, "
+                          "each row by row (obstacles 11 K, machine 3, memory 5)",
+                          choices=LAYOUTS),
     "policy_frequency": _f(None, "agent decisions per second; null = the scenario's camera "
                            "rate", 0.1, 100.0, "Hz", nullable=True),
     "max_obstacles": Setting("int", 4, "K: obstacle rows in the feature observation",

@@ -28,6 +28,17 @@ The three feature modes fill the same layout, so a policy trained on one runs on
   (share of ``goal_distance`` done, 0..1).
 ``memory`` (5,) float32, with ``memory: true`` only: the blind-zone memory
   (:mod:`paddysim.envs.memory`).
+
+With ``obs_layout: flat`` (:data:`LAYOUTS`; for learners that expect a vector) a feature
+mode gives one ``Box`` (N,) float32 instead of the dict: the parts concatenated in the
+order of :data:`FLAT_ORDER`, each flattened row by row, with the dict's bounds
+(:func:`flat_slices` gives each part's slice):
+
+- ``[0, 11 K)``: ``obstacles``, obstacle i's 11 features at ``[11 i, 11 i + 11)``;
+- ``[11 K, 11 K + 3)``: ``machine``;
+- ``[11 K + 3, 11 K + 8)``: ``memory`` (with ``memory: true`` only).
+
+N = 11 K + 3 (+ 5 with memory); K = ``max_obstacles``.
 """
 
 from __future__ import annotations
@@ -56,6 +67,37 @@ def feature_space(k: int) -> spaces.Dict:
         "obstacles": spaces.Box(np.tile(_LOW, (k, 1)), np.tile(_HIGH, (k, 1)), dtype=np.float32),
         "machine": spaces.Box(MACHINE_LOW, MACHINE_HIGH, dtype=np.float32),
     })
+
+
+LAYOUTS = ("dict", "flat")  # env setting obs_layout of the feature modes
+FLAT_ORDER = ("obstacles", "machine", "memory")  # the parts of the flat layout, in order
+
+
+def flat_slices(space: spaces.Dict) -> dict[str, slice]:
+    """Each part's slice of the flat vector of a feature Dict ``space`` (order
+    :data:`FLAT_ORDER`)."""
+    out, start = {}, 0
+    for key in FLAT_ORDER:
+        if key in space.spaces:
+            n = int(np.prod(space.spaces[key].shape))
+            out[key], start = slice(start, start + n), start + n
+    return out
+
+
+def flat_space(space: spaces.Dict) -> spaces.Box:
+    """The flat ``Box`` (N,) float32 of a feature Dict ``space``: its parts' bounds
+    concatenated in :data:`FLAT_ORDER`."""
+    keys = [k for k in FLAT_ORDER if k in space.spaces]
+    low = np.concatenate([space.spaces[k].low.ravel() for k in keys]).astype(np.float32)
+    high = np.concatenate([space.spaces[k].high.ravel() for k in keys]).astype(np.float32)
+    return spaces.Box(low, high, dtype=np.float32)
+
+
+def flatten(parts: dict) -> np.ndarray:
+    """A feature observation (or any mapping of its parts, e.g. per-feature factors) as one
+    float32 vector (N,), its parts in :data:`FLAT_ORDER`, each flattened row by row."""
+    return np.concatenate([np.asarray(parts[k], np.float32).ravel() for k in FLAT_ORDER
+                           if k in parts])
 
 
 def image_space(width: int, height: int) -> spaces.Box:
@@ -199,18 +241,25 @@ class ObservationType:
 
 class FeatureObservation(ObservationType):
     """Base of the feature modes: ``obstacles`` (K, 11), ``machine`` (3,) and, with
-    ``memory: true``, ``memory`` (5,); a mode supplies :meth:`obstacles`."""
+    ``memory: true``, ``memory`` (5,), as a Dict or (``obs_layout: flat``) one vector; a
+    mode supplies :meth:`obstacles`."""
 
     def __init__(self, env, config: dict) -> None:
         super().__init__(env, config)
         self.k = int(config["max_obstacles"])
         self.memory = blind_memory.BlindZoneMemory(env) if config["memory"] else None
+        self.flat = config["obs_layout"] == "flat"
 
-    def space(self) -> spaces.Dict:
+    def dict_space(self) -> spaces.Dict:
+        """The Dict space of the parts, whatever the layout."""
         space = feature_space(self.k)
         if self.memory is not None:
             space = spaces.Dict({**space.spaces, "memory": blind_memory.space()})
         return space
+
+    def space(self) -> spaces.Dict | spaces.Box:
+        space = self.dict_space()
+        return flat_space(space) if self.flat else space
 
     def reset(self, seed: int) -> None:
         if self.memory is not None:
@@ -231,7 +280,7 @@ class FeatureObservation(ObservationType):
                "machine": machine_features(st.speed, status.cross_track, progress)}
         if self.memory is not None:
             obs["memory"] = self.memory.update(obs)
-        return obs
+        return flatten(obs) if self.flat else obs
 
 
 class GroundTruthObservation(FeatureObservation):
@@ -319,11 +368,13 @@ class ImageObservation(ObservationType):
 
     def __init__(self, env, config: dict) -> None:
         super().__init__(env, config)
-        if config["memory"]:
-            *most, last = [n for n, c in OBSERVATIONS.items()
-                           if issubclass(c, FeatureObservation)]
-            raise InputError(f"PaddyAvoid config: memory needs a feature observation "
-                             f"({', '.join(most)} or {last}), not obs='image'")
+        for key, asked in (("memory", config["memory"]),
+                           ("obs_layout: flat", config["obs_layout"] == "flat")):
+            if asked:
+                *most, last = [n for n, c in OBSERVATIONS.items()
+                               if issubclass(c, FeatureObservation)]
+                raise InputError(f"PaddyAvoid config: {key} needs a feature observation "
+                                 f"({', '.join(most)} or {last}), not obs='image'")
 
     @staticmethod
     def camera_size(config: dict) -> tuple[int, int] | None:

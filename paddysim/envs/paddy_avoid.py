@@ -64,7 +64,10 @@ class PaddyAvoidEnv(gym.Env):
     One class per kind in :mod:`paddysim.envs.action` (registry ``ACTIONS``).
     ``action="continuous"`` (default): ``Box([0, -L], [v_max, L], (2,), float32)`` — target
     speed (m/s) and lateral offset (m, + = left) of the path the controller follows
-    (``L = max_lateral_offset``). ``action="discrete"``: ``Discrete(3)`` — 0 go (the
+    (``L = max_lateral_offset``). ``action="continuous_normalized"``: the same command on
+    ``Box(-1, 1, (2,), float32)`` for learners, mapped affinely: speed = (a0 + 1) / 2 x
+    v_max, offset = a1 x L (``info`` keeps the physical ``speed``, m/s).
+    ``action="discrete"``: ``Discrete(3)`` — 0 go (the
     scenario's cruise speed), 1 slow (``slow_fraction`` of it), 2 stop; no offset.
     The machine reaches a new speed with a 0.6 s lag and steers at most 0.8 rad/s.
 
@@ -81,7 +84,9 @@ class PaddyAvoidEnv(gym.Env):
     actor (also outside the camera's view); tracks list deep SORT's confirmed tracks with a
     ground position, velocity estimated from their positions; pem lists the error model's
     tracks, read the same way. ``"image"``: the camera frame, ``Box(0, 255, (H, W, 3),
-    uint8)`` with ``image_size = [W, H]`` (no ``memory``).
+    uint8)`` with ``image_size = [W, H]`` (no ``memory``). With ``obs_layout="flat"`` a
+    feature mode gives one ``Box`` (11 K + 3 [+ 5],) float32 instead of the dict: obstacles
+    row by row, then machine, then memory (slices in :mod:`paddysim.envs.observation`).
 
     ## Rewards
 
@@ -113,7 +118,8 @@ class PaddyAvoidEnv(gym.Env):
 
     ``gymnasium.make("paddysim/PaddyAvoid-v0", scenario="crossing_farmer", obs="tracks",
     render_mode="rgb_array", **config)`` — ``scenario`` a shipped name, a family or a file;
-    ``obs`` ground_truth | tracks | image | pem; ``action`` continuous | discrete;
+    ``obs`` ground_truth | tracks | image | pem; ``action`` continuous | discrete |
+    continuous_normalized; ``obs_layout`` dict | flat;
     ``render_mode`` None or "rgb_array" (the camera frame);
     ``config`` a partial dict and/or keyword settings merged into
     :func:`paddysim.envs.default_config` (an unknown key is an error naming it).

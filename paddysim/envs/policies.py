@@ -267,4 +267,7 @@ def make(name: str, env, **params) -> Policy:
     if name != "always_go" and base.obs_mode == "image":
         raise InputError(f"policy {name} reads obstacle features; it cannot run on "
                          "obs='image' (use ground_truth or tracks)")
+    if base.config["obs_layout"] != "dict" or base.config["action"] == "continuous_normalized":
+        raise InputError(f"policy {name} reads the dict observation and answers in m/s: run "
+                         "it with obs_layout dict and action continuous or discrete")
     return POLICIES[name](env, **params)

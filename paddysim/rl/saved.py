@@ -1,7 +1,8 @@
 """A trained policy file (``policy.zip``) as an evaluable policy, without unpickling.
 
 The zip is stable-baselines3's own (``PPO.load`` reads it) plus ``paddysim.json`` (the
-architecture and the observation mode it was trained on). Loading here reads only
+architecture, the observation mode it was trained on and the env settings its spaces
+depend on: ``action``, ``memory``, ``obs_layout``). Loading here reads only
 ``paddysim.json`` and ``policy.pth`` (``torch.load(weights_only=True)``) and rebuilds the
 network from the env's spaces, so a policy file from elsewhere cannot run code.
 """
@@ -130,13 +131,36 @@ def read_state(path: str | Path) -> dict:
     return state
 
 
-ENV_KEYS = ("action", "memory")  # env settings a trained policy's spaces depend on
+ENV_KEYS = ("action", "memory", "obs_layout")  # env settings a policy's spaces depend on
 
 
 def env_overrides(path: str | Path) -> dict:
-    """The env settings (``action``, ``memory``) the policy in ``path`` was trained with."""
+    """The env settings (``action``, ``memory``, ``obs_layout``) the policy in ``path`` was
+    trained with (those it does not record were the defaults)."""
     config = read_meta(path).get("config", {})
     return {k: config[k] for k in ENV_KEYS if k in config}
+
+
+def observation_factors(env, scaling: str) -> dict[str, np.ndarray] | np.ndarray | None:
+    """The scaling factors of ``env``'s observation (None for ``none``): per key for the
+    dict layout, one float32 vector (N,) for ``obs_layout: flat`` (the dict's factors
+    flattened in the same order as the observation)."""
+    from gymnasium import spaces
+
+    from paddysim.envs.observation import flatten
+
+    base = getattr(env, "unwrapped", env)
+    if isinstance(base.observation_space, spaces.Dict):
+        return factors_for(base.observation_space, scaling)
+    factors = factors_for(base.observation_type.dict_space(), scaling)
+    return None if factors is None else flatten(factors)
+
+
+def apply_factors(obs, factors):
+    """``obs`` (a dict or a flat vector) times ``factors`` of :func:`observation_factors`."""
+    if isinstance(factors, dict):
+        return scale(obs, factors)
+    return np.asarray(obs, np.float32) * factors
 
 
 class SavedPolicy(Policy):
@@ -145,15 +169,21 @@ class SavedPolicy(Policy):
     def __init__(self, env, path: str | Path) -> None:
         super().__init__(env)
         try:
-            from stable_baselines3.common.policies import MultiInputActorCriticPolicy
+            from gymnasium import spaces
+            from stable_baselines3.common.policies import (
+                ActorCriticPolicy,
+                MultiInputActorCriticPolicy,
+            )
         except ImportError:
             raise InputError("a trained policy needs stable-baselines3: pip install "
                              "'paddysim[rl]'") from None
         base = getattr(env, "unwrapped", env)
         meta = read_meta(path)
         state = read_state(path)
-        self.net = MultiInputActorCriticPolicy(base.observation_space, base.action_space,
-                                               lambda _: 0.0, net_arch=meta["net_arch"])
+        net = MultiInputActorCriticPolicy if isinstance(base.observation_space, spaces.Dict) \
+            else ActorCriticPolicy  # obs_layout: flat
+        self.net = net(base.observation_space, base.action_space, lambda _: 0.0,
+                       net_arch=meta["net_arch"])
         try:
             self.net.load_state_dict(state)
         except (RuntimeError, ValueError, KeyError) as err:
@@ -162,11 +192,11 @@ class SavedPolicy(Policy):
         self.net.set_training_mode(False)
         self.meta = meta
         scaling = meta.get("obs_scaling", "none")
-        self._factors = factors_for(base.observation_space, scaling)
+        self._factors = observation_factors(base, scaling)
 
     def __call__(self, obs):
         if self._factors is not None:
-            obs = scale(obs, self._factors)
+            obs = apply_factors(obs, self._factors)
         action, _ = self.net.predict(obs, deterministic=True)
         return np.asarray(action)
 

@@ -18,11 +18,31 @@ from pathlib import Path
 
 import numpy as np
 
-from paddysim.rl.saved import META
+from paddysim.rl.saved import META, apply_factors, observation_factors
 from paddysim.util.fileio import write_json_atomic
 
 NET_ARCH = [64, 64]
 N_STEPS = 1024  # agent steps per rollout, over all envs
+
+
+def _flat_scaled(env, obs_scaling: str):
+    """``env`` (``obs_layout: flat``) with its vector bound-scaled as the dict layout's
+    parts would be (into -1..1)."""
+    import gymnasium as gym
+    from gymnasium import spaces
+
+    factors = observation_factors(env, obs_scaling)
+
+    class FlatScaled(gym.ObservationWrapper):
+        def __init__(self) -> None:
+            super().__init__(env)
+            self.observation_space = spaces.Box(-1.0, 1.0, env.observation_space.shape,
+                                                np.float32)
+
+        def observation(self, observation):
+            return apply_factors(observation, factors)
+
+    return FlatScaled()
 
 
 def _make_env(scenario: str, obs: str, config: dict, obs_scaling: str):
@@ -31,7 +51,11 @@ def _make_env(scenario: str, obs: str, config: dict, obs_scaling: str):
 
     def thunk():
         env = PaddyAvoidEnv(config={**config, "scenario": scenario, "obs": obs})
-        return env if obs_scaling == "none" else ScaledObservation(env, obs_scaling)
+        if obs_scaling == "none":
+            return env
+        if env.config["obs_layout"] == "flat":
+            return _flat_scaled(env, obs_scaling)
+        return ScaledObservation(env, obs_scaling)
     return thunk
 
 
@@ -116,6 +140,8 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
     csv = out / "episodes.csv"
     if init_from is not None:
         normalize_reward = False
+        if config.get("obs_layout", "dict") != "dict":
+            raise ValueError("behaviour cloning (init_from) reads the dict layout")
     names = [s for s in scenarios for _ in range(envs_per_scenario)]
     venv = DummyVecEnv([_make_env(s, obs, config, obs_scaling) for s in names])
     venv.seed(seed)
@@ -128,7 +154,11 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
     done_steps, prior_wall = 0, 0.0
     last = _latest(ckpt) if resume else None
     n_envs = len(names)
-    model = PPO("MultiInputPolicy", venv, n_steps=max(64, N_STEPS // n_envs), batch_size=256,
+    from gymnasium import spaces
+
+    kind = "MultiInputPolicy" if isinstance(venv.observation_space, spaces.Dict) \
+        else "MlpPolicy"  # obs_layout: flat
+    model = PPO(kind, venv, n_steps=max(64, N_STEPS // n_envs), batch_size=256,
                 gamma=0.99, learning_rate=learning_rate, ent_coef=0.005, seed=seed, device="cpu",
                 policy_kwargs={"net_arch": NET_ARCH}, verbose=0)
     if last is not None:

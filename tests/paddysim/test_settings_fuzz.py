@@ -163,6 +163,10 @@ def test_perception_track_flags(flags: list[str], key: str, tmp_path: Path, caps
     ({"perception": {"pem": 3}}, "perception.pem"),
     ({"perception": 7}, "perception"),
     ({"action": "teleport"}, "action"),
+    ({"action": "continuous-normalized"}, "action"),
+    ({"obs_layout": "vector"}, "obs_layout"),
+    ({"obs_layout": None}, "obs_layout"),
+    ({"obs_layout": True}, "obs_layout"),
 ])
 def test_env_kwargs(kwargs: dict, key: str) -> None:
     from paddysim.envs.paddy_avoid import PaddyAvoidEnv

@@ -131,7 +131,8 @@ def test_schema_choices_are_the_registries():
 
     assert ENV.settings["obs"].choices == tuple(OBSERVATIONS) == \
         ("ground_truth", "tracks", "image", "pem")
-    assert ENV.settings["action"].choices == tuple(ACTIONS) == ("continuous", "discrete")
+    assert ENV.settings["action"].choices == tuple(ACTIONS) == \
+        ("continuous", "discrete", "continuous_normalized")
 
 
 @pytest.mark.parametrize("obs", list(OBSERVATIONS))
