@@ -32,9 +32,15 @@ STDERR_TAIL = 400  # characters of a dead worker's stderr kept in the error colu
 
 
 class LocalBackend:
-    """A pool of ``workers`` run slots on this machine, one fresh process per run."""
+    """A pool of ``workers`` run slots on this machine, one fresh process per run.
+
+    The work unit is the class's: ``worker_module`` (run as ``python -m``, reading one
+    spec's JSON on stdin, printing its row's JSON last) and ``failed`` (the row of a spec
+    that produced none); a subclass runs another unit (the benchmark's episodes)."""
 
     name = "local"
+    worker_module = "paddysim.sweep.worker"
+    failed = staticmethod(failed_row)
 
     def __init__(self, workers: int | None = None, timeout: float | None = None) -> None:
         self.workers = max(1, int(workers or os.cpu_count() or 1))
@@ -57,7 +63,7 @@ class LocalBackend:
                     try:
                         yield fut.result()
                     except Exception as err:  # noqa: BLE001 - recorded, not fatal
-                        yield failed_row(futures[fut], f"sweep backend: {err!r}")
+                        yield self.failed(futures[fut], f"sweep backend: {err!r}")
         finally:
             self._stopping = True
             for fut in futures:
@@ -69,9 +75,9 @@ class LocalBackend:
         """One run in a fresh worker process; its row (a failed row if the process died,
         printed no row or ran past the timeout)."""
         if self._stopping:
-            return failed_row(spec, "sweep stopped before this run started")
+            return self.failed(spec, "stopped before this run started")
         t0 = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-m", "paddysim.sweep.worker"],
+        proc = subprocess.Popen([sys.executable, "-m", self.worker_module],
                                 stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, env=worker_env(),
                                 start_new_session=True)
@@ -82,8 +88,8 @@ class LocalBackend:
         except subprocess.TimeoutExpired:
             _kill(proc)
             proc.communicate()
-            return failed_row(spec, f"timed out after {self.timeout:g} s (killed)",
-                              time.perf_counter() - t0)
+            return self.failed(spec, f"timed out after {self.timeout:g} s (killed)",
+                               time.perf_counter() - t0)
         finally:
             with self._lock:
                 self._procs.discard(proc)
@@ -96,8 +102,8 @@ class LocalBackend:
         tail = " ".join(err.decode("utf-8", "replace").split())[-STDERR_TAIL:]
         why = (f"killed by signal {-proc.returncode}" if proc.returncode < 0
                else f"exit code {proc.returncode}")
-        return failed_row(spec, f"worker process died ({why}) without a row; stderr: {tail}",
-                          time.perf_counter() - t0)
+        return self.failed(spec, f"worker process died ({why}) without a row; stderr: {tail}",
+                           time.perf_counter() - t0)
 
     def _kill_all(self) -> None:
         with self._lock:
@@ -141,9 +147,12 @@ class RayBackend:
     (``max_calls``); the variables that pin threads are set before a worker loads numpy.
     Reusing workers saves the process start and imports per run (the local backend pays
     them for its isolation); replacing them now and then bounds what a leak can grow to;
-    1 gives every run a fresh process."""
+    1 gives every run a fresh process. ``task_function`` (a spec's JSON → its row) and
+    ``failed`` are the work unit, as :class:`LocalBackend`'s."""
 
     name = "ray"
+    task_function = staticmethod(run_one)
+    failed = staticmethod(failed_row)
 
     def __init__(self, workers: int | None = None, address: str | None = None,
                  tasks_per_worker: int = 25) -> None:
@@ -181,7 +190,7 @@ class RayBackend:
         """Rows as the tasks finish (a task that died: a failed row)."""
         ray = self.ray
         started = self.start()
-        task = ray.remote(num_cpus=1, max_calls=self.tasks_per_worker)(run_one)
+        task = ray.remote(num_cpus=1, max_calls=self.tasks_per_worker)(self.task_function)
         queue = list(reversed(specs))
         limit = self.workers if self.address and self.workers else len(specs)
         in_flight: dict = {}
@@ -197,7 +206,7 @@ class RayBackend:
                         yield ray.get(ref)
                     except Exception as err:  # noqa: BLE001 - a dead task is one failed run
                         last = (str(err).strip().splitlines() or [""])[-1]
-                        yield failed_row(spec, f"ray task failed: {type(err).__name__}: {last}")
+                        yield self.failed(spec, f"ray task failed: {type(err).__name__}: {last}")
         finally:
             for ref in in_flight:
                 try:
