@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from perception.clitools import fraction, positive, seed
+from perception.clitools import fraction, non_negative, positive, seed
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -18,7 +18,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "det.txt, tracks.txt), e.g. from `paddysim run scenario NAME --out DIR`")
     f.add_argument("--out", required=True, help="the model file to write (pem.json)")
     f.add_argument("--match-iou", type=fraction, default=0.3, help="box match IoU (0.3)")
+    f.add_argument("--geometry", default=None, metavar="CHECK.json",
+                   help="the JSON of `pem visibility-check`: its projected-cylinder vs "
+                   "amodal-box offsets go into the model, so the sampler applies the fitted "
+                   "edge biases to an estimate of the amodal box")
     f.set_defaults(func=fit_main)
+    c = sub.add_parser("visibility-check", help="render episodes and measure the sampler's "
+                       "geometry (visibility stand-in, projected box) against the renderer")
+    c.add_argument("--scenarios", default="head_on_approach,two_farmers_overlap,"
+                   "identity_hidden_by_buffalo", help="comma-separated scenarios")
+    c.add_argument("--seed", type=seed, default=0, help="episode seed (0)")
+    c.add_argument("--steps", type=positive(int), default=150, help="steps per episode (150)")
+    c.add_argument("--speed", type=non_negative, default=1.0, help="constant speed command, m/s (1.0)")
+    c.add_argument("--json", dest="json_out", required=True, help="the summary to write")
+    c.set_defaults(func=visibility_check_main)
     r = sub.add_parser("report", help="print a model's figures and draw its curves")
     r.add_argument("model", help="a pem.json")
     r.add_argument("--out", default=None, help="PNG to write (default: next to the model)")
@@ -45,6 +58,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v.add_argument("--check", action="store_true",
                    help="exit 1 when a compared cell disagrees")
     v.add_argument("--quiet", action="store_true", help="no progress bar")
+    v.add_argument("--per-variable", nargs="+", default=None, metavar="RUN_DIR",
+                   help="instead of policies: each fitted quantity by range bin on these "
+                   "held-out run folders (no fit may have used them): KS and Wasserstein "
+                   "distances pem vs real tracks and the noise floor KS(real, real); "
+                   "writes --json, --markdown and --plot")
+    v.add_argument("--markdown", default=None, help="with --per-variable: the table file")
+    v.add_argument("--plot", default=None, help="with --per-variable: the PNG (default: "
+                   "next to --json, else per-variable.png)")
     v.set_defaults(func=validate_main)
 
 
@@ -57,10 +78,48 @@ def fit_main(args: argparse.Namespace) -> int:
 
     if not 0.0 < args.match_iou < 1.0:
         raise InputError(f"--match-iou must lie in (0, 1), got {args.match_iou}")
+    check = None
+    if args.geometry:  # read before the fit, so a bad file fails at once
+        import json
+
+        from perception.yamlio import read_text_checked
+
+        try:
+            check = json.loads(read_text_checked(Path(args.geometry), "--geometry", 64 << 20))
+        except (json.JSONDecodeError, RecursionError, ValueError) as err:
+            reason = "nested too deeply" if isinstance(err, RecursionError) else err
+            raise InputError(f"--geometry {args.geometry}: not JSON ({reason})") from None
+        if not isinstance(check, dict) or not isinstance(check.get("geometry"), dict):
+            raise InputError(f"--geometry {args.geometry}: field geometry is missing (write "
+                             "the file with `paddysim pem visibility-check --json FILE`)")
     data = fit(args.runs, min_iou=args.match_iou)
+    if check is not None:
+        data["geometry"] = check["geometry"]
+        data["visibility_stand_in"] = {k: check.get(k) for k in ("samples", "stand_in",
+                                                                 "in_image")}
     model = PerceptionErrorModel(data, args.out)  # the file it writes loads back
     write_json_atomic(Path(args.out), data)
     print(summary(model))
+    return 0
+
+
+def visibility_check_main(args: argparse.Namespace) -> int:
+    import json
+
+    from paddysim.pem import visibility_check
+    from paddysim.scenario import load_scenario
+    from paddysim.util.fileio import write_json_atomic
+
+    names = _list(args.scenarios, "--scenarios")
+    for name in names:
+        load_scenario(name)
+    rows = []
+    for name in names:
+        rows.extend(visibility_check.samples(name, args.seed, args.steps, (args.speed, 0.0)))
+    report = {"scenarios": names, "seed": args.seed, "steps": args.steps,
+              **visibility_check.summarise(rows)}
+    write_json_atomic(Path(args.json_out), report)
+    print(json.dumps({k: report.get(k) for k in ("samples", "stand_in", "in_image")}))
     return 0
 
 
@@ -84,8 +143,42 @@ def _list(text: str, flag: str) -> list[str]:
     return items
 
 
+def per_variable_main(args: argparse.Namespace) -> int:
+    from paddysim.pem import variables
+    from paddysim.pem.model import DEFAULT_FILE, PerceptionErrorModel
+    from paddysim.util.fileio import write_json_atomic
+    from perception.errors import InputError
+
+    model = PerceptionErrorModel.load(args.model or DEFAULT_FILE)
+    used = {Path(p).resolve() for p in model.data["fitted_from"]["runs"]}
+    overlap = [p for p in args.per_variable if Path(p).resolve() in used]
+    if overlap:
+        raise InputError(f"--per-variable: {', '.join(overlap)} were used to fit "
+                         f"{model.source}; validate on held-out run folders")
+    report = variables.validate(model, args.per_variable, seed=args.seed)
+    table = variables.markdown(report)
+    if args.json_out:
+        write_json_atomic(Path(args.json_out), report)
+    if args.markdown:
+        Path(args.markdown).write_text(table + "\n")
+    out = Path(args.plot) if args.plot else (Path(args.json_out).with_suffix(".png")
+                                             if args.json_out else Path("per-variable.png"))
+    print(f"per-variable validation of {model.source} (version {model.version}) on "
+          f"{len(args.per_variable)} held-out runs; a bin passes when KS(pem, real) <= "
+          f"KS(real, real) + {variables.MARGIN}, judged with >= {variables.MIN_SAMPLES} "
+          "samples on each side")
+    print(table)
+    print(f"{report['passing']} of {report['judged']} judged bins pass ({report['within_floor']} of "
+          f"{report['compared']} bins of any size within the floor + margin); plot: "
+          f"{variables.plot(report, out)}")
+    return 1 if args.check and report["passing"] < report["judged"] else 0
+
+
 def validate_main(args: argparse.Namespace) -> int:
     import sys
+
+    if args.per_variable:
+        return per_variable_main(args)
 
     from paddysim.commands.eval_policy import env_config
     from paddysim.envs import family, policies

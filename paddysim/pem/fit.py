@@ -19,6 +19,15 @@ the frame's detections and to its tracks (IoU >= ``match_iou``, one to one). Fro
   minute, their durations (frames) and boxes (divided by the image size);
 - **blind zone**: the largest range r such that every range bin below r with data has a
   tracked share under one half — where the camera no longer keeps a track.
+
+Version 2 adds (see :mod:`paddysim.pem.edges` and :mod:`paddysim.pem.chain`):
+
+- **box_bias**: the mean offset (bias) and spread of each box edge of matched tracks
+  against the amodal box, per class and range bin, from objects at least half seen and
+  inside the image; the sampler applies these instead of ``box_noise`` (kept for the
+  report and for comparison);
+- **miss_chain**: hit → miss and miss → hit transition counts per range bin along each
+  object's consecutive frames in view (correlated misses).
 """
 
 from __future__ import annotations
@@ -30,10 +39,14 @@ from pathlib import Path
 import numpy as np
 
 from paddysim.pem import bins
+from paddysim.pem.chain import count_transitions
+from paddysim.pem.edges import fit_edges
 from paddysim.pem.match import assign
 from paddysim.pem.runs import Run, load_run
+from paddysim.pem.states import object_states, stretches
 
-FORMAT, VERSION = "paddysim-pem", 1
+FORMAT, VERSION = "paddysim-pem", 2
+VERSIONS = (1, 2)  # the versions the loader reads
 MATCH_IOU = 0.3
 MAX_SAMPLES = 400  # false-track boxes kept
 CAMERA_BEHIND_FRONT = 0.08  # m: the camera (1.72 m ahead of the rear axle) vs the front (1.8)
@@ -188,8 +201,16 @@ def fit(paths: list[str | Path], min_iou: float = MATCH_IOU, max_age_frames: int
     tally = _Tally()
     runs = [load_run(p) for p in paths]
     rates = {run.rate for run in runs}
-    for run in runs:
+    edge_samples: list[tuple] = []
+    sequences: list[tuple[list[int], list[bool]]] = []
+    for k, run in enumerate(runs):
         _tally_run(run, tally, min_iou)
+        for actor, frames in sorted(object_states(run, min_iou).items()):
+            for s in frames:
+                edge_samples.append((s.record["class_name"], s.range_bin, (k, actor),
+                                     s.edge_error))
+            for part in stretches(frames):
+                sequences.append(([s.range_bin for s in part], [s.detected for s in part]))
     n_bins = len(bins.RANGE_EDGES) - 1
     trk_trials = [tally.trk[i] for i in range(n_bins)]
     trk_hits = [tally.trk_hits[i] for i in range(n_bins)]
@@ -213,6 +234,8 @@ def fit(paths: list[str | Path], min_iou: float = MATCH_IOU, max_age_frames: int
             for (c, p, rb, vb), n in sorted(tally.det.items())]},
         "tracked": {"trials": trk_trials, "hits": trk_hits},
         "box_noise": _noise(tally),
+        "box_bias": fit_edges(edge_samples),
+        "miss_chain": count_transitions(sequences, n_bins),
         "tracking": {
             "confirmation_delay_frames": {"values": sorted(delays),
                                           "counts": [delays[v] for v in sorted(delays)]},

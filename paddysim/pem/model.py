@@ -5,6 +5,12 @@ The detection probability of a (class, posture, range, visibility) cell is its h
 when it has ``min_trials`` trials or more; otherwise the model backs off to the cell pooled
 over postures, then over classes too, then to the range bin alone, then to the overall
 share — so a sparse table still answers everywhere with the most specific data it has.
+
+Versions: a version 2 file (``paddysim pem fit`` writes it) adds ``box_bias`` (edge biases
+and spreads by class and range, :mod:`paddysim.pem.edges`) and ``miss_chain`` (correlated
+misses, :mod:`paddysim.pem.chain`). A version 1 file still loads and samples exactly as
+before (one box noise for all ranges, independent misses): ``version`` tells the sampler
+which parts it has. Any other version is refused naming the versions this paddysim reads.
 """
 
 from __future__ import annotations
@@ -17,7 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from paddysim.pem import bins
-from paddysim.pem.fit import FORMAT, VERSION
+from paddysim.pem.chain import persistence
+from paddysim.pem.edges import EdgeTable, GeometryTable
+from paddysim.pem.fit import FORMAT, VERSIONS
 from perception.errors import InputError
 from perception.yamlio import read_text_checked
 
@@ -97,9 +105,12 @@ class PerceptionErrorModel:
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise InputError(f"{source}: field format must be {FORMAT!r} (not a pem.json "
                              "written by `paddysim pem fit`)")
-        if data.get("version") != VERSION:
-            raise InputError(f"{source}: field version {data.get('version')!r:.60} is not "
-                             f"{VERSION}")
+        version = data.get("version")
+        if isinstance(version, bool) or version not in VERSIONS:
+            raise InputError(f"{source}: field version {version!r:.60} is not one this "
+                             f"paddysim reads ({', '.join(map(str, VERSIONS))}); refit with "
+                             "`paddysim pem fit RUN_DIR… --out pem.json`")
+        self.version = int(version)
         edges = _numbers(data, "bins.range_m", source)
         vis = _numbers(data, "bins.visibility", source)
         if list(map(float, edges)) != list(bins.RANGE_EDGES) or \
@@ -177,11 +188,75 @@ class PerceptionErrorModel:
                              "rows of finite numbers")
         self.false_boxes = np.array(boxes, float).reshape(-1, 4)
         self.blind_zone_m = float(_number(data, "blind_zone.range_m", source, low=0))
+        self.edges: EdgeTable | None = None
+        self.geometry: GeometryTable | None = None
+        self.miss_lam: list[float] | None = None
+        if self.version >= 2:
+            self._check_v2(data, source, len(edges) - 1)
         # what `pem report` prints
         _need(data, "fitted_from.runs", list, source)
         for key in ("fitted_from.frames", "fitted_from.actor_frames", "false_tracks.count"):
             _number(data, key, source, low=0, integer=True)
         _number(data, "blind_zone.ahead_of_front_m", source, low=0)
+
+    def _check_v2(self, data: dict, source: str, n_bins: int) -> None:
+        """Check and load the version 2 sections (box_bias, miss_chain)."""
+        for key in ("box_bias", "miss_chain"):
+            if not isinstance(data.get(key), dict):
+                raise InputError(f"{source}: field {key} is missing or not an object; a "
+                                 "version 2 pem.json has box_bias and miss_chain (refit with "
+                                 "`paddysim pem fit`, or give a version 1 file version 1)")
+        bb = "box_bias"
+        _number(data, f"{bb}.min_samples", source, low=1, integer=True)
+        _numbers(data, f"{bb}.rho", source, 4, low=0, high=0.99)
+        for key in ("mean", "std"):
+            _numbers(data, f"{bb}.all.{key}", source, 4, low=0 if key == "std" else None)
+        _number(data, f"{bb}.all.samples", source, low=0, integer=True)
+        classes = _need(data, f"{bb}.classes", dict, source)
+        for name in classes:
+            for key in ("mean", "std"):
+                _numbers(data, f"{bb}.classes.{name}.{key}", source, 4,
+                         low=0 if key == "std" else None)
+            _number(data, f"{bb}.classes.{name}.samples", source, low=0, integer=True)
+        for i, c in enumerate(_need(data, f"{bb}.cells", list, source)):
+            ok = isinstance(c, dict) and isinstance(c.get("class"), str) and \
+                _is_int(c.get("range_bin")) and 0 <= c["range_bin"] < n_bins and \
+                _is_int(c.get("samples")) and c["samples"] >= 0 and \
+                all(isinstance(c.get(k), list) and len(c[k]) == 4 and all(map(_is_number, c[k]))
+                    for k in ("mean", "std")) and min(c["std"]) >= 0
+            if not ok:
+                raise InputError(f"{source}: field {bb}.cells[{i}] needs class (string), "
+                                 f"range_bin (0..{n_bins - 1}), samples (integer >= 0), mean "
+                                 f"and std (4 finite numbers, std >= 0); got {c!r:.80}")
+        self.edges = EdgeTable(data[bb])
+        if data.get("geometry") is not None:
+            g = "geometry"
+            for i, c in enumerate(_need(data, f"{g}.cells", list, source)):
+                if not (isinstance(c, dict) and isinstance(c.get("class"), str)
+                        and _is_int(c.get("range_bin")) and 0 <= c["range_bin"] < n_bins
+                        and _is_int(c.get("samples")) and isinstance(c.get("mean"), list)
+                        and len(c["mean"]) == 4 and all(map(_is_number, c["mean"]))):
+                    raise InputError(f"{source}: field {g}.cells[{i}] needs class (string), "
+                                     f"range_bin (0..{n_bins - 1}), samples (integer) and mean "
+                                     f"(4 finite numbers); got {c!r:.80}")
+            zone = _number(data, "blind_zone.range_m", source, low=0)
+            self.geometry = GeometryTable(data[g], bins.range_bin(zone) if zone > 0 else 0)
+        if data.get("visibility_stand_in") is not None:
+            for key in ("stand_in", "in_image"):
+                for field in ("bias", "mae"):
+                    _number(data, f"visibility_stand_in.{key}.{field}", source)
+            _number(data, "visibility_stand_in.samples", source, low=0, integer=True)
+        mc = "miss_chain"
+        counts = {k: _numbers(data, f"{mc}.{k}", source, n_bins, low=0, integer=True)
+                  for k in ("after_hit", "miss_after_hit", "after_miss", "hit_after_miss")}
+        if any(m > n for m, n in zip(counts["miss_after_hit"], counts["after_hit"], strict=True)) \
+                or any(h > n for h, n in zip(counts["hit_after_miss"], counts["after_miss"],
+                                             strict=True)):
+            raise InputError(f"{source}: field {mc}: a transition count exceeds its "
+                             "opportunities (miss_after_hit <= after_hit, hit_after_miss <= "
+                             "after_miss)")
+        _number(data, f"{mc}.min_opportunities", source, low=1, integer=True)
+        self.miss_lam, self.miss_lam_pooled = persistence(data[mc])
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> PerceptionErrorModel:

@@ -54,7 +54,50 @@ def summary(model: PerceptionErrorModel) -> str:
         f"{tr['id_switch_per_frame']:.4f}; coasting one missed frame {tr['coast_prob']:.2f}",
         f"  false tracks: {ft['per_minute']:.2f} per minute ({ft['count']} seen)",
     ]
+    lines.extend(summary_v2(model))
     return "\n".join(lines)
+
+
+def summary_v2(model: PerceptionErrorModel) -> list[str]:
+    """The version 2 parts: edge biases by class and range, the miss chain, the geometry
+    correction and the visibility stand-in's error (none for a version 1 model)."""
+    if model.version < 2:
+        return [f"  version {model.version}: one box noise for all ranges, independent "
+                "misses (refit with `paddysim pem fit` for the version 2 parts)"]
+    d = model.data
+    bb = d["box_bias"]
+    lines = [f"  version 2: edge biases (x1/w, y1/h, x2/w, y2/h vs the amodal box) from "
+             f"{bb['all']['samples']} samples, lag-1 rho "
+             + ", ".join(f"{v:.2f}" for v in bb["rho"])]
+    for c in bb["cells"]:
+        if c["samples"] >= bb["min_samples"]:
+            lo, hi = bins.RANGE_EDGES[c["range_bin"]], bins.RANGE_EDGES[c["range_bin"] + 1]
+            lines.append(f"    {c['class']:<13} {lo:g}-{hi:g} m ({c['samples']}): mean "
+                         + " ".join(f"{v:+.3f}" for v in c["mean"]) + "; std "
+                         + " ".join(f"{v:.3f}" for v in c["std"]))
+    mc = d["miss_chain"]
+    hm = [m / n if n else None for m, n in zip(mc["miss_after_hit"], mc["after_hit"],
+                                               strict=True)]
+    mh = [h / n if n else None for h, n in zip(mc["hit_after_miss"], mc["after_miss"],
+                                               strict=True)]
+    lines.append(f"  miss chain: pooled persistence {model.miss_lam_pooled:.2f} (lag-1 "
+                 f"correlation of hits; 0 = independent misses); P(miss | hit) "
+                 f"{sum(mc['miss_after_hit'])}/{sum(mc['after_hit'])}, P(hit | miss) "
+                 f"{sum(mc['hit_after_miss'])}/{sum(mc['after_miss'])}; by range bin "
+                 + ", ".join(f"{bins.RANGE_EDGES[i]:g} m: {a:.2f}/{b:.2f}"
+                             for i, (a, b) in enumerate(zip(hm, mh, strict=True))
+                             if a is not None and b is not None))
+    if d.get("geometry") is not None:
+        n = sum(c["samples"] for c in d["geometry"]["cells"])
+        lines.append(f"  geometry: projected cylinder → amodal box offsets from {n} rendered "
+                     "samples (`pem visibility-check`), applied before the edge biases")
+    vs = d.get("visibility_stand_in")
+    if vs and vs.get("stand_in"):
+        a, b = vs["stand_in"], vs["in_image"]
+        lines.append(f"  visibility stand-in vs rendered ({vs['samples']} samples): bias "
+                     f"{a['bias']:+.3f}, MAE {a['mae']:.3f}, corr {a['corr']}; the in-image "
+                     f"share alone: bias {b['bias']:+.3f}, MAE {b['mae']:.3f}, corr {b['corr']}")
+    return lines
 
 
 def plot(model: PerceptionErrorModel, out: Path) -> Path:
@@ -66,7 +109,12 @@ def plot(model: PerceptionErrorModel, out: Path) -> Path:
     import matplotlib.pyplot as plt
 
     centres = bins.centres(bins.RANGE_EDGES)
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    v2 = model.version >= 2
+    fig, grid = plt.subplots(2 if v2 else 1, 3, figsize=(13, 7.6 if v2 else 3.8),
+                             squeeze=False)
+    axes = grid[0]
+    if v2:
+        _plot_v2(model, grid[1], centres)
     ax = axes[0]
     for cls in CLASSES:
         p = detection_by_range(model, cls)
@@ -99,3 +147,49 @@ def plot(model: PerceptionErrorModel, out: Path) -> Path:
     fig.savefig(out, dpi=90)
     plt.close(fig)
     return out
+
+
+def _plot_v2(model: PerceptionErrorModel, axes, centres: list[float]) -> None:
+    """Version 2 panels: the bottom and top edge biases by range per class (with their
+    spread), the miss chain's transition rates by range, the geometry correction."""
+    bb = model.data["box_bias"]
+    ax = axes[0]
+    for cls in CLASSES:
+        cells = [c for c in bb["cells"] if c["class"] == cls and c["samples"] >= bb["min_samples"]]
+        if not cells:
+            continue
+        xs = [centres[c["range_bin"]] for c in cells]
+        for j, style in ((3, "o-"), (1, "s--")):
+            ax.errorbar(xs, [c["mean"][j] for c in cells], yerr=[c["std"][j] for c in cells],
+                        fmt=style, capsize=2, label=f"{cls} {'bottom' if j == 3 else 'top'}")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xscale("symlog", linthresh=2.0)
+    ax.set_xlabel("range from the camera (m)")
+    ax.set_ylabel("edge bias vs amodal box (share of its height)")
+    ax.legend(fontsize=7)
+    ax = axes[1]
+    mc = model.data["miss_chain"]
+    for num, den, label in (("miss_after_hit", "after_hit", "P(miss | hit)"),
+                            ("hit_after_miss", "after_miss", "P(hit | miss)")):
+        pts = [(centres[i], k / n) for i, (k, n) in enumerate(zip(mc[num], mc[den],
+                                                                  strict=True)) if n]
+        if pts:
+            ax.plot(*zip(*pts, strict=True), "o-", label=label)
+    ax.plot(centres, model.miss_lam, "k:", label="persistence used")
+    ax.set_xscale("symlog", linthresh=2.0)
+    ax.set_xlabel("range from the camera (m)")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=7)
+    ax = axes[2]
+    geo = model.data.get("geometry")
+    if geo:
+        for cls in CLASSES:
+            cells = [c for c in geo["cells"] if c["class"] == cls]
+            if cells:
+                ax.plot([centres[c["range_bin"]] for c in cells], [c["mean"][3] for c in cells],
+                        "o-", label=f"{cls}: cylinder bottom − amodal (share of h)")
+        ax.set_xscale("symlog", linthresh=2.0)
+        ax.set_xlabel("range from the camera (m)")
+        ax.legend(fontsize=7)
+    else:
+        ax.set_axis_off()

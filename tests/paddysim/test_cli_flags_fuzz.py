@@ -28,6 +28,8 @@ CASES = [
     (paddysim_main, ["pem", "validate", "--episodes", "0"], "--episodes"),
     (paddysim_main, ["pem", "validate", "--seed", "-2"], "--seed"),
     (paddysim_main, ["pem", "fit", "RUN", "--out", "OUT", "--match-iou", "1.5"], "--match-iou"),
+    (paddysim_main, ["pem", "visibility-check", "--json", "OUT", "--steps", "0"], "--steps"),
+    (paddysim_main, ["pem", "visibility-check", "--json", "OUT", "--speed", "nan"], "--speed"),
     (paddysim_main, ["train-policy", "--lr", "nan", "--out", "OUT"], "--lr"),
     (paddysim_main, ["train-policy", "--lr", "-1e-3", "--out", "OUT"], "--lr"),
     (paddysim_main, ["train-policy", "--steps", "0", "--out", "OUT"], "--steps"),
