@@ -81,7 +81,8 @@ def _folder_with_one_image(tmp_path):
 
 
 def test_detector_settings_reach_the_detector(tmp_path, monkeypatch, capsys) -> None:
-    """The detector is built by the stack builder, so `--set detector.*` applies."""
+    """The detector is built by the stack builder, so `--set detector.*` applies (the
+    torch runtime here: its constructor is the one this test replaces)."""
     from perception.detector import Detector
 
     seen = {}
@@ -100,7 +101,8 @@ def test_detector_settings_reach_the_detector(tmp_path, monkeypatch, capsys) -> 
     out = tmp_path / "misses.json"
     assert main(["detector-misses", "--weights", str(weights), "--data", str(tmp_path),
                  "--conf", "0.4", "--set", "detector.input_size=320x256",
-                 "--set", "detector.box_merge=0", "--json", str(out)]) == 0
+                 "--set", "detector.box_merge=0", "--set", "detector.runtime=torch",
+                 "--json", str(out)]) == 0
     assert seen["input_size"] == 320 and seen["input_height"] == 256
     assert seen["box_merge"] == 0 and seen["conf_threshold"] == 0.4 and seen["threads"] == 2
     assert seen["shape"] == (48, 64, 3)
