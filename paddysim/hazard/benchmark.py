@@ -182,6 +182,9 @@ def run_benchmark(setup: BenchmarkSetup, out: Path, backend,
         report["wall_s"] = round(time.perf_counter() - t0, 1)
         write_json_atomic(out / "benchmark.json", report)
         write_text_atomic(out / "summary.md", summary_markdown(report) + "\n")
+        from paddysim.report import write_report_after
+
+        write_report_after(out)
     return report
 
 

@@ -243,6 +243,9 @@ def run(settings: Settings, zone: StopZone, config: dict, perception_info: dict,
             "cells": len(cells), "cells_per_minute": round(60 * len(cells) / wall, 1),
             "load_average": [round(v, 2) for v in os.getloadavg()],
         }, indent=1) + "\n", encoding="utf-8")
+        from paddysim.report import write_report_after
+
+        write_report_after(stage, out.name)  # inside the staging folder: it moves with it
     return out / "detection_area.json"
 
 

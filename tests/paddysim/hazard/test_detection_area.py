@@ -41,6 +41,12 @@ def test_oracle_map_is_complete_and_the_same_bytes_whatever_the_workers(tmp_path
     assert zones["farmer_standing"]["confirmed_95"] == {"from_m": 4.0, "to_m": 7.0}
     assert zones["farmer_standing"]["stop_zone_cells"] == 0  # the grid starts at 4 m
     assert (tmp_path / "a" / "timing.json").is_file()
+    page = (tmp_path / "a" / "report.html").read_text()  # its page, written with the map
+    assert "farmer_standing" in page and "<table" in page and "http" not in page
+    from paddysim.report import render
+
+    # the two maps' pages differ only by the folder's name in the title
+    assert render(tmp_path / "a", "map") == render(tmp_path / "b", "map")
     # a second run into the same folder needs --overwrite
     assert refused(capsys, main(_tiny(tmp_path / "a", *args)), "--overwrite")
 
