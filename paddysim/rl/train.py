@@ -161,6 +161,11 @@ def train(out: Path, scenarios: list[str], obs: str, steps: int, config: dict, s
     model = PPO(kind, venv, n_steps=max(64, N_STEPS // n_envs), batch_size=256,
                 gamma=0.99, learning_rate=learning_rate, ent_coef=0.005, seed=seed, device="cpu",
                 policy_kwargs={"net_arch": NET_ARCH}, verbose=0)
+    from stable_baselines3.common.logger import Logger
+
+    # the run's own curve is episodes.csv; without a logger of its own, learn() makes an
+    # empty SB3-<time> folder in the system's temporary folder on every call
+    model.set_logger(Logger(folder=None, output_formats=[]))
     if last is not None:
         with zipfile.ZipFile(last) as z:
             state = torch.load(__import__("io").BytesIO(z.read("policy.pth")),
