@@ -7,7 +7,9 @@ at the origin, so that a mirrored copy (z negated) is the same shape for symmetr
 from __future__ import annotations
 
 import functools
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -108,12 +110,41 @@ def box_corners(half_extents: np.ndarray) -> np.ndarray:
     return signs * np.asarray(half_extents, dtype=float)
 
 
+PREFIX = "paddysim-meshes-"  # + process id + "-" + mkdtemp's suffix
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process: alive, and not ours to clean
+        return True
+    return True
+
+
+def remove_orphans(folder: Path) -> list[str]:
+    """Remove mesh folders in ``folder`` whose process no longer runs; their names."""
+    import shutil
+
+    removed = []
+    for path in folder.glob(f"{PREFIX}*"):
+        pid_text = path.name[len(PREFIX):].split("-", 1)[0]
+        if not pid_text.isdigit() or _alive(int(pid_text)) or not path.is_dir():
+            continue
+        shutil.rmtree(path, ignore_errors=True)
+        removed.append(path.name)
+    return removed
+
+
 class ObjCache:
     """Meshes written once as Wavefront OBJ files in a private temporary folder.
 
     PyBullet's EGL renderer draws file meshes only (inline ``vertices=`` meshes are
     silently skipped), so every procedural mesh goes through here; identical meshes
-    share a file. The folder is removed when the process exits.
+    share a file. The folder is removed when the process exits; a process that ends
+    without its exit handlers (a pool worker, a killed sweep worker) leaves its folder,
+    which the next process to make one removes (the folder's name holds its process id).
     """
 
     _dir: str | None = None
@@ -130,7 +161,8 @@ class ObjCache:
         if key in cls._paths:
             return cls._paths[key]
         if cls._dir is None:
-            cls._dir = tempfile.mkdtemp(prefix="paddysim-meshes-")
+            remove_orphans(Path(tempfile.gettempdir()))
+            cls._dir = tempfile.mkdtemp(prefix=f"{PREFIX}{os.getpid()}-")
             atexit.register(shutil.rmtree, cls._dir, True)
         path = f"{cls._dir}/{key.hex()}.obj"
         faces = mesh.indices.reshape(-1, 3) + 1
