@@ -154,24 +154,26 @@ def onnxruntime_installed() -> bool:
     return all(importlib.util.find_spec(m) is not None for m in ("onnxruntime", "onnx"))
 
 
+def _runtime(runtime: str, setting: str, onnx_can_run: bool = True) -> str:
+    """``runtime`` checked against :data:`RUNTIMES`; ``auto`` is onnxruntime where it is
+    installed and ``onnx_can_run``, else torch."""
+    if runtime not in RUNTIMES:
+        raise InputError(f"{setting}: {runtime!r} is not one of {', '.join(RUNTIMES)}")
+    if runtime != "auto":
+        return runtime
+    return "onnxruntime" if onnx_can_run and onnxruntime_installed() else "torch"
+
+
 def detector_runtime(runtime: str, precision: str = "fp32", device: str = "cpu") -> str:
     """The runtime ``detector.runtime`` means here: ``auto`` is onnxruntime where it is
     installed and the network runs on the CPU in fp32 or int8, else torch."""
-    if runtime not in RUNTIMES:
-        raise InputError(f"detector.runtime: {runtime!r} is not one of {', '.join(RUNTIMES)}")
-    if runtime != "auto":
-        return runtime
-    usable = device == "cpu" and precision in ("fp32", "int8") and onnxruntime_installed()
-    return "onnxruntime" if usable else "torch"
+    return _runtime(runtime, "detector.runtime",
+                    device == "cpu" and precision in ("fp32", "int8"))
 
 
 def encoder_runtime(runtime: str) -> str:
     """The runtime ``encoder.runtime`` means here (``auto``: onnxruntime where installed)."""
-    if runtime not in RUNTIMES:
-        raise InputError(f"encoder.runtime: {runtime!r} is not one of {', '.join(RUNTIMES)}")
-    if runtime != "auto":
-        return runtime
-    return "onnxruntime" if onnxruntime_installed() else "torch"
+    return _runtime(runtime, "encoder.runtime")
 
 
 _EXPORTED: dict[tuple, bytes] = {}  # (weights file, mtime, bytes, what) -> its ONNX

@@ -39,12 +39,10 @@ def _version(package: str) -> str:
 
 def cache_key(weights: Path, what: tuple) -> str:
     """Hex name of the model exported from ``weights`` as ``what``."""
-    digest = hashlib.sha256()
-    with open(weights, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    digest.update(repr((what, _version("torch"), _version("onnx"))).encode())
-    return digest.hexdigest()[:32]
+    from perception.fileio import file_sha256
+
+    key = repr((file_sha256(weights), what, _version("torch"), _version("onnx")))
+    return hashlib.sha256(key.encode()).hexdigest()[:32]
 
 
 def exported_bytes(weights: Path, what: tuple, export: Callable[[Path], object],

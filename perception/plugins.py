@@ -141,11 +141,9 @@ def plugin_name(spec: str) -> str:
 def fingerprint(path: str | Path) -> str:
     """The first 16 hex digits of the sha256 of a file's bytes: which plug-in file (or ONNX
     model) a run used, whatever its path; equal bytes, equal fingerprint."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()[:16]
+    from perception.fileio import file_sha256
+
+    return file_sha256(path)[:16]
 
 
 def _module_file(target: str) -> Path | None:

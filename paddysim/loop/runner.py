@@ -139,30 +139,33 @@ def _run_into(out: Path, scenario: Scenario, options: RunOptions, stage, percept
     # render, ground truth), perception (inline: the stack; overlapped: handing frames to
     # the worker and waiting for its results) and output (files, video)
     spent = {"source": 0.0, "perception": 0.0, "output": 0.0}
-    loop_start = tick = time.perf_counter()
+    tick = time.perf_counter()
+
+    def lap(part: str) -> None:
+        """Add the time since the previous lap to ``part``."""
+        nonlocal tick
+        now = time.perf_counter()
+        spent[part] += now - tick
+        tick = now
+
+    loop_start = tick
     try:
         for frame, gts in source.frames(n_frames):
-            now = time.perf_counter()
-            spent["source"], tick = spent["source"] + now - tick, now
+            lap("source")
             gt_lines.extend(gt_line(g.frame, g.actor_id, g.box, g.class_id, g.visibility)
                             for g in gts if g.box is not None)
             for g in gts:
                 writers["gt.jsonl"].write(json.dumps(g.to_json()) + "\n")
-            now = time.perf_counter()
-            spent["output"], tick = spent["output"] + now - tick, now
+            lap("output")
             done = stage.submit(frame, gts) if stage else [(frame, gts, None)]
-            now = time.perf_counter()
-            spent["perception"], tick = spent["perception"] + now - tick, now
+            lap("perception")
             for item in done:
                 emit(*item)
-            now = time.perf_counter()
-            spent["output"], tick = spent["output"] + now - tick, now
+            lap("output")
         for item in (stage.flush() if stage else []):
-            now = time.perf_counter()
-            spent["perception"], tick = spent["perception"] + now - tick, now
+            lap("perception")
             emit(*item)
-            now = time.perf_counter()
-            spent["output"], tick = spent["output"] + now - tick, now
+            lap("output")
         loop_s = time.perf_counter() - loop_start
     finally:
         progress.close()

@@ -14,7 +14,6 @@ The file records what it was made from (metadata ``precision`` int8,
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import tempfile
@@ -26,18 +25,9 @@ import numpy as np
 from perception.detector.input_size import parse_input_size
 from perception.detector.letterbox import letterbox, to_tensor_batch
 from perception.errors import InputError
-from perception.fileio import atomic_path
+from perception.fileio import atomic_path, file_sha256
 
 NETWORK_PREFIX = "/model/"  # torch.onnx names the wrapped network's nodes so (export.py)
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    """Hex SHA-256 of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def int8_path(weights: str | os.PathLike) -> Path:

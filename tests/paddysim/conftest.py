@@ -20,3 +20,14 @@ def make_scenario(tmp_path: Path):
         return load_scenario(str(path))
 
     return make
+
+
+@pytest.fixture(scope="module")
+def warm(tmp_path_factory) -> None:
+    """One refused run first, so that timed bad-input cases do not count the commands'
+    imports."""
+    from paddysim.cli import main
+
+    path = tmp_path_factory.mktemp("warm") / "warm.yaml"
+    path.write_text("duration: abc\n")
+    main(["run", "scenario", str(path), "--out", str(path.parent / "out"), "--quiet"])

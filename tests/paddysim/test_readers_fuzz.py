@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from cli_checks import refused
+from cli_checks import refused, scenario_file_refused
 
 from paddysim.cli import main
 from paddysim.pem.model import DEFAULT_FILE
@@ -103,24 +103,10 @@ SCENARIO_CASES: dict[str, tuple[bytes | str, list[str]]] = {
 }
 
 
-@pytest.fixture(scope="module")
-def warm(tmp_path_factory) -> None:
-    """One refused run first, so that the timed cases do not count the commands' imports."""
-    path = tmp_path_factory.mktemp("warm") / "warm.yaml"
-    path.write_text("duration: abc\n")
-    main(["run", "scenario", str(path), "--out", str(path.parent / "out"), "--quiet"])
-
-
 @pytest.mark.parametrize("case", sorted(SCENARIO_CASES))
 def test_bad_scenario_files_are_refused(tmp_path, capsys, warm, case):
     text, words = SCENARIO_CASES[case]
-    path = tmp_path / f"{case}.yaml"
-    path.write_bytes(text if isinstance(text, bytes) else text.encode())
-    t0 = time.perf_counter()
-    code = main(["run", "scenario", str(path), "--out", str(tmp_path / "out"), "--quiet"])
-    assert time.perf_counter() - t0 < 2.0  # bombs and deep nesting fail at once
-    refused(capsys, code, path.name, *words)
-    assert not (tmp_path / "out").exists()
+    scenario_file_refused(main, capsys, tmp_path, case, text, *words)
 
 
 def test_yaml_reads_the_shipped_scenarios_as_before():

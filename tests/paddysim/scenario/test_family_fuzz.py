@@ -5,10 +5,8 @@ tests/paddysim/test_readers_fuzz.py.)"""
 
 from __future__ import annotations
 
-import time
-
 import pytest
-from cli_checks import refused
+from cli_checks import refused, scenario_file_refused
 
 from paddysim.cli import main
 
@@ -97,25 +95,11 @@ CASES: dict[str, tuple[str, list[str]]] = {
 }
 
 
-@pytest.fixture(scope="module")
-def warm(tmp_path_factory) -> None:
-    """One refused run first, so that the timed cases do not count the commands' imports."""
-    path = tmp_path_factory.mktemp("warm") / "warm.yaml"
-    path.write_text("vary: 3\n")
-    main(["run", "scenario", str(path), "--out", str(path.parent / "out"), "--quiet"])
-
-
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_bad_family_files_are_refused(tmp_path, capsys, warm, case):
     text, words = CASES[case]
-    path = tmp_path / f"{case}.yaml"
-    path.write_text(text)
-    t0 = time.perf_counter()
-    code = main(["run", "scenario", str(path), "--out", str(tmp_path / "out"), "--quiet"])
-    assert time.perf_counter() - t0 < 2.0
-    err = refused(capsys, code, path.name, *words)
+    err = scenario_file_refused(main, capsys, tmp_path, case, text, *words)
     assert len(err.strip().splitlines()) == 1  # one paragraph
-    assert not (tmp_path / "out").exists()
 
 
 def test_a_bad_member_fails_where_scenarios_show_draws_it(tmp_path, capsys):
