@@ -106,9 +106,6 @@ def build_detector(cfg: dict) -> Detect:
     """``detect(image) -> (N, 6)`` for the ``detector.*`` settings (not the oracle)."""
     kind = cfg["kind"]
     if kind == "yolo":
-        from perception.detector import Detector
-        from perception.detector.detector import check_device, check_precision
-
         weights = Path(cfg["weights"]) if cfg.get("weights") else assets.DETECTOR_WEIGHTS
         if not weights.is_file():
             raise InputError(f"{weights}: no detector weights there; give --weights FILE, "
@@ -125,6 +122,9 @@ def build_detector(cfg: dict) -> Detect:
         if precision == "int8":
             raise InputError("detector.precision int8: runs under onnxruntime only; "
                              "detector.runtime is torch (use onnxruntime or auto)")
+        from perception.detector import Detector  # torch: only where it runs the network
+        from perception.detector.detector import check_device, check_precision
+
         device = check_device(device, "detector.device")
         precision = check_precision(precision, "detector.precision", device)
         shape = {} if size is None else {"input_size": size[0], "input_height": size[1]}
@@ -202,11 +202,15 @@ def _export_once(weights: Path, what: tuple, export: Callable[[Path], object],
 
 def _exported(weights: Path, cfg: dict, size: tuple[int, int] | None = None):
     """The detector weights exported to ONNX and opened by onnxruntime."""
-    from perception.detector.export import export_onnx
     from perception.detector.onnx_detector import OnnxDetector
 
+    def export(path: Path) -> None:  # torch loads only when the disk cache misses
+        from perception.detector.export import export_onnx
+
+        export_onnx(weights, path, img_size=size)
+
     return _export_once(
-        weights, ("detector", size), lambda path: export_onnx(weights, path, img_size=size),
+        weights, ("detector", size), export,
         lambda path: OnnxDetector(path, conf_threshold=cfg["conf_threshold"],
                                   nms_iou=cfg["nms_iou"], threads=cfg.get("threads") or 1,
                                   box_merge=_box_merge(cfg)))
@@ -272,16 +276,22 @@ def build_encoder(cfg: dict) -> tuple[Describe | None, str]:
     if not weights.is_file():
         raise InputError(f"{weights}: no appearance-encoder weights there")
     runtime = encoder_runtime(cfg.get("runtime", "torch"))
-    from perception.tracking import AppearanceEncoder
-
     threads = cfg.get("threads", 1)
-    encoder = AppearanceEncoder.from_weights(weights, threads=threads)
     if runtime == "torch":
-        return encoder, "AppearanceEncoder"
-    from perception.appearance.onnx_encoder import OnnxAppearanceEncoder, export_encoder_onnx
+        from perception.tracking import AppearanceEncoder
 
-    return _export_once(weights, ("encoder",), lambda path: export_encoder_onnx(encoder, path),
-                        lambda path: OnnxAppearanceEncoder(path, threads=threads or 1)), \
+        return AppearanceEncoder.from_weights(weights, threads=threads), "AppearanceEncoder"
+    from perception.appearance import onnx_encoder
+
+    def export(path: Path) -> None:  # torch loads only when the disk cache misses
+        from perception.tracking import AppearanceEncoder
+
+        onnx_encoder.export_encoder_onnx(AppearanceEncoder.from_weights(weights, threads=threads),
+                                         path)
+
+    return _export_once(weights, ("encoder",), export,
+                        lambda path: onnx_encoder.OnnxAppearanceEncoder(path,
+                                                                        threads=threads or 1)), \
         "AppearanceEncoder"
 
 

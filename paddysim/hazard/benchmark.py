@@ -36,6 +36,7 @@ from perception.fileio import write_json_atomic, write_text_atomic
 from perception.tables import markdown_table
 
 EPISODES = "episodes.jsonl"
+THUMBNAILS = "thumbnails"  # the critical moments' JPEGs, one per rendered episode
 CALIBRATION_STEPS = 25  # env steps of the --latency auto measurement (the first 5 skipped)
 
 
@@ -141,11 +142,15 @@ def _prepare(out: Path, setup: BenchmarkSetup) -> dict:
     return latency
 
 
-def plan(setup: BenchmarkSetup, latency: dict) -> list[EpisodeSpec]:
-    """Every episode of the setup, case by case, seed by seed."""
+def plan(setup: BenchmarkSetup, latency: dict, thumbnails: Path | None = None
+         ) -> list[EpisodeSpec]:
+    """Every episode of the setup, case by case, seed by seed; ``thumbnails``: the folder
+    their critical moments' JPEGs go to (None: none)."""
     return [EpisodeSpec(case=c.name, scenario=str(c.path), kind=c.kind, seed=s, obs=setup.obs,
                         policy=setup.policy, config=setup.config,
-                        latency_s=latency["applied_latency_s"], rate_hz=setup.rate_hz)
+                        latency_s=latency["applied_latency_s"], rate_hz=setup.rate_hz,
+                        condition=c.condition,
+                        thumbnails=None if thumbnails is None else str(thumbnails))
             for c in setup.cases for s in setup.seeds]
 
 
@@ -155,7 +160,7 @@ def run_benchmark(setup: BenchmarkSetup, out: Path, backend,
     return benchmark.json's content (``new_episodes``: how many ran now)."""
     t0 = time.perf_counter()
     latency = _prepare(out, setup)
-    specs = plan(setup, latency)
+    specs = plan(setup, latency, out.resolve() / THUMBNAILS)
     rows = read_rows(out / EPISODES)
     todo = [s for s in specs if rows.get(s.key, {}).get("status") != "ok"]
     ran = 0
@@ -206,6 +211,7 @@ def build_report(setup: BenchmarkSetup, latency: dict, rows: list[dict]) -> dict
             "env": {k: setup.config[k] for k in ("goal_distance", "time_limit", "randomize",
                                                  "collision") if k in setup.config},
             "overall": scoring.overall(rows),
+            "by_condition": scoring.by_condition(rows),
             "episodes": sum(r.get("status") == "ok" for r in rows),
             "failed": sum(r.get("status") != "ok" for r in rows),
             "cases": cases}
@@ -218,7 +224,7 @@ def _f(v, digits: int = 2) -> str:
 def case_table(report: dict) -> str:
     """The per-case Markdown table."""
     headers = ["case", "kind", "episodes", "collision", "contact stopped", "near miss",
-               "finished", "detected", "first detection m", "time to track s",
+               "finished", "detected", "recall", "first detection m", "time to track s",
                "min gap m", "stop s", "time lost s"]
     rows = []
     for name, c in report["cases"].items():
@@ -227,11 +233,23 @@ def case_table(report: dict) -> str:
             kind = f"free (needless stops {_f(c.get('needless_stop_rate'))})"
         rows.append([name, kind, c["episodes"], _f(c["collision_rate"]),
                      _f(c["contact_while_stopped_rate"]), _f(c["near_miss_rate"]),
-                     _f(c["finish_rate"]), _f(c["detected_rate"]),
+                     _f(c["finish_rate"]), _f(c["detected_rate"]), _f(c.get("recall")),
                      _f(c["first_detection_range_m"], 1), _f(c["time_to_track_s"]),
                      _f(c["min_distance_m"]), _f(c["stop_time_s"], 1),
                      _f(c["time_lost_s"], 1)])
-    return markdown_table(headers, rows, ["l", "l"] + ["r"] * 11)
+    return markdown_table(headers, rows, ["l", "l"] + ["r"] * 12)
+
+
+def condition_table(report: dict) -> str:
+    """The by-condition Markdown table (empty string when the report has none)."""
+    groups = report.get("by_condition") or {}
+    if not groups:
+        return ""
+    return markdown_table(
+        ["condition", "cases", "episodes", "recall", "first detection m", "collision"],
+        [[name, g["cases"], g["episodes"], _f(g["recall"]),
+          _f(g["first_detection_range_m"], 1), _f(g["collision_rate"])]
+         for name, g in groups.items()], ["l"] + ["r"] * 5)
 
 
 def overall_table(report: dict) -> str:
@@ -257,6 +275,10 @@ def summary_markdown(report: dict) -> str:
              + (f", {report['failed']} failed" if report["failed"] else "") + ".",
              f"Latency: {setting}{rate}; applied {lat['applied_latency_s']:g} s; measured "
              f"perception time per frame {_f(lat.get('measured_ms_median'), 1)} ms (median "
-             "of the episodes' medians).", "", overall_table(report), "", case_table(report),
-             "", "score = safety × efficiency × progress (docs/benchmark.md)."]
+             "of the episodes' medians).", "", overall_table(report), "", case_table(report)]
+    conditions = condition_table(report)
+    if conditions:
+        lines += ["", "By scene condition (recall: actor-frames in view that the stack had a "
+                  "row on):", "", conditions]
+    lines += ["", "score = safety × efficiency × progress (docs/benchmark.md)."]
     return "\n".join(lines)

@@ -5,6 +5,7 @@ suite's set is unchanged). A case is a file; its name is the file's stem; its fi
 says what it is: ``hazard`` (someone or something gets in the machine's way) or
 ``hazard_free`` (nothing does: any stop is needless and time lost counts against the
 policy). Further tags group cases (``crossing``, ``lane``, ``occlusion``, ``condition``…).
+A case's scene *condition* (:func:`case_condition`) groups the by-condition table.
 """
 
 from __future__ import annotations
@@ -28,6 +29,19 @@ class Case:
     path: Path
     kind: str
     tags: tuple[str, ...]
+    condition: str = "noon"
+
+
+def case_condition(data: dict) -> str:
+    """The scene condition of a validated scenario's data: its ``conditions.preset``
+    (``noon`` without conditions; ``custom`` for conditions without a preset), with
+    ``+jitter`` when the camera shakes (a jitter sigma above 0)."""
+    cond = data.get("conditions")
+    name = "noon" if not cond else str(cond.get("preset") or "custom")
+    camera = data.get("camera") or {}
+    if (camera.get("jitter_pitch_deg") or 0) > 0 or (camera.get("jitter_roll_deg") or 0) > 0:
+        name += "+jitter"
+    return name
 
 
 def versions() -> list[str]:
@@ -62,5 +76,6 @@ def load_cases(version: str, only: list[str] | None = None) -> list[Case]:
         if not tags or tags[0] not in KINDS:
             raise InputError(f"{files[name]}, field tags: a benchmark case's first tag must be "
                              f"one of {', '.join(KINDS)}, got {tags[:1] or 'none'}")
-        out.append(Case(name, files[name], tags[0], tuple(tags[1:])))
+        out.append(Case(name, files[name], tags[0], tuple(tags[1:]),
+                        case_condition(scenario.data)))
     return out

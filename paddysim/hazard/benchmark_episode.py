@@ -26,6 +26,15 @@ What an episode row holds (distances in m, times in s of simulated time):
   and ``always_go`` on ground truth (the path's turns and the machine's dynamics as they
   are, nothing in the way); ``time_lost_s``: ``time_s`` minus it (episodes that reached
   the goal; None otherwise);
+- ``visible_frames`` / ``detected_frames`` / ``recall`` (rendered modes): over every
+  actor, the frames in which its body showed in the camera frame, those of them in which
+  the stack's undelayed rows had a row on it (the gate above), and their ratio (None
+  when nothing showed); ``condition``: the case's scene condition
+  (:func:`paddysim.hazard.benchmark_cases.case_condition`), for the by-condition table;
+- ``thumbnail``: the file (under the spec's ``thumbnails`` folder) of the critical
+  moment: the last frame in which the critical actor showed at or before its closest
+  approach, its ground-truth box yellow, the stack's tracks white with their ids
+  (rendered modes, when the spec names a folder; None otherwise);
 - ``perception_ms_median``: the median wall time per frame of detect + encode + track in
   this episode (None without a stack); ``latency_s`` / ``rate_hz``: the delivery used.
 """
@@ -36,6 +45,7 @@ import math
 import time
 import traceback
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -50,7 +60,9 @@ class EpisodeSpec:
 
     ``config``: the checked env config (its ``scenario`` and ``obs`` are set from here);
     ``policy``: a baseline name or a ``policy.zip`` path; ``latency_s`` / ``rate_hz``: the
-    delivery of perception (:class:`paddysim.envs.latency.PerceptionLatency`)."""
+    delivery of perception (:class:`paddysim.envs.latency.PerceptionLatency`);
+    ``condition``: the case's scene condition; ``thumbnails``: the folder the critical
+    moment's JPEG goes to (None: none is written)."""
 
     case: str
     scenario: str
@@ -61,6 +73,8 @@ class EpisodeSpec:
     config: dict = field(default_factory=dict)
     latency_s: float = 0.0
     rate_hz: float | None = None
+    condition: str = "noon"
+    thumbnails: str | None = None
 
     @property
     def key(self) -> str:
@@ -106,6 +120,18 @@ def _machine_frame(info: dict, state) -> np.ndarray:
     return np.array(out, float).reshape(-1, 2)
 
 
+@dataclass
+class Snapshot:
+    """A rendered frame kept for the critical moment: its time (s), the frame (H, W, 3)
+    uint8 RGB, one actor's visible ground-truth box and the stack's tracks then
+    (``(id, box)`` pairs; boxes x1, y1, x2, y2 px)."""
+
+    t: float
+    rgb: np.ndarray
+    box: np.ndarray
+    tracks: list
+
+
 class EpisodeRecorder:
     """Per-step bookkeeping of one episode (see the module docstring for the figures)."""
 
@@ -116,36 +142,64 @@ class EpisodeRecorder:
         self.first_seen = [None] * n_actors  # (t, range) the policy first had a row on it
         self.first_stack = [None] * n_actors  # the same on the undelayed rows
         self.first_visible: list[float | None] = [None] * n_actors
+        self.visible_frames = 0
+        self.detected_frames = 0
+        self.last_visible: list[Snapshot | None] = [None] * n_actors
+        self.at_closest: list[Snapshot | None] = [None] * n_actors
         self.stop_time = 0.0
 
-    def update(self, k: int, obs: dict, info: dict, state) -> None:
-        pos = _machine_frame(info, state)
-        self.positions.append(pos)
+    def update(self, k: int, obs: dict, info: dict, state, view=None) -> None:
+        """Record env step ``k``; ``view``: the env's observation type (its ``frame`` and
+        ``tracks`` of this step, rendered modes) or None."""
+        pos = self.positions
+        pos.append(_machine_frame(info, state))
+        here = pos[-1]
         t = float(info["t"])
-        ranges = np.hypot(pos[:, 0] - FRONT, pos[:, 1])
+        ranges = np.hypot(here[:, 0] - FRONT, here[:, 1])
+        late = info.get("latency") or {}
+        fresh = late.get("fresh_obstacles")
+        stack_hits = match_rows(obs["obstacles"] if fresh is None else fresh, here)
+        frame = getattr(view, "frame", None)
         for i, a in enumerate(info["ground_truth"]):
-            self.gaps[i] = min(self.gaps[i], a["distance"])
-            if self.first_visible[i] is None and a.get("visible_box") is not None:
-                self.first_visible[i] = t
+            box = a.get("visible_box")
+            if box is not None:
+                if self.first_visible[i] is None:
+                    self.first_visible[i] = t
+                self.visible_frames += 1
+                self.detected_frames += i in stack_hits
+                if frame is not None:
+                    tracks = [(tr.track_id, np.asarray(tr.box, float))
+                              for tr in getattr(view, "tracks", None) or []]
+                    self.last_visible[i] = Snapshot(t, frame.rgb, np.asarray(box, float),
+                                                    tracks)
+            if a["distance"] < self.gaps[i]:
+                self.gaps[i] = a["distance"]
+                self.at_closest[i] = self.last_visible[i]
         if k > 0 and not info["moving"]:
             self.stop_time += self.dt
-        late = info.get("latency") or {}
         source = late.get("source_step", k)
         if source is not None:
-            for i in match_rows(obs["obstacles"], self.positions[source]):
+            for i in match_rows(obs["obstacles"], pos[source]):
                 if self.first_seen[i] is None:
                     self.first_seen[i] = (t, float(ranges[i]))
-        fresh = late.get("fresh_obstacles")
-        for i in match_rows(obs["obstacles"] if fresh is None else fresh, pos):
+        for i in stack_hits:
             if self.first_stack[i] is None:
                 self.first_stack[i] = (t, float(ranges[i]))
 
+    def critical(self) -> int | None:
+        """Index of the actor that came closest (None without actors)."""
+        return int(np.argmin(self.gaps)) if self.n else None
+
     def figures(self, renders: bool) -> dict:
+        recall = {"visible_frames": self.visible_frames if renders else None,
+                  "detected_frames": self.detected_frames if renders else None,
+                  "recall": _round(self.detected_frames / self.visible_frames, 4)
+                  if renders and self.visible_frames else None}
         if not self.n:
             return {"critical_actor": None, "first_detection_range_m": None,
                     "first_detection_t_s": None, "stack_first_detection_range_m": None,
-                    "time_to_track_s": None, "detected": None}
-        i = int(np.argmin(self.gaps))
+                    "time_to_track_s": None, "detected": None, **recall}
+        i = self.critical()
         seen, stack = self.first_seen[i], self.first_stack[i]
         visible = self.first_visible[i]
         ttt = None
@@ -155,7 +209,33 @@ class EpisodeRecorder:
                 "first_detection_range_m": _round(seen[1]) if seen else None,
                 "first_detection_t_s": _round(seen[0]) if seen else None,
                 "stack_first_detection_range_m": _round(stack[1]) if stack else None,
-                "time_to_track_s": _round(ttt), "detected": seen is not None}
+                "time_to_track_s": _round(ttt), "detected": seen is not None, **recall}
+
+    def write_thumbnail(self, folder: str | None, spec: EpisodeSpec) -> str | None:
+        """The critical moment's JPEG written into ``folder``; its file name (None when
+        there is no folder or the critical actor never showed)."""
+        i = self.critical()
+        snap = None if i is None or folder is None else self.at_closest[i]
+        if snap is None:
+            return None
+        import cv2
+
+        from paddysim.report import images
+
+        gap = float(self.gaps[i])
+        label = f"{spec.case} seed {spec.seed}: t {snap.t:.1f} s, closest gap {gap:.2f} m"
+        thumb = images.thumbnail(snap.rgb, snap.box, np.zeros((0, 4)), snap.tracks, label)
+        name = f"{spec.case}-seed{spec.seed}.jpg"
+        path = Path(folder) / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        ok, buf = cv2.imencode(".jpg", cv2.cvtColor(thumb, cv2.COLOR_RGB2BGR),
+                               [cv2.IMWRITE_JPEG_QUALITY, 85])
+        if not ok:
+            return None
+        from perception.fileio import write_bytes_atomic
+
+        write_bytes_atomic(path, buf.tobytes())
+        return name
 
 
 def make_policy(name: str, env):
@@ -188,7 +268,8 @@ def run_episode(spec: EpisodeSpec) -> dict:
         policy.reset()
         cfg = base.config
         rec = EpisodeRecorder(len(base.world.actors), cfg["collision"]["min_speed"], base.dt)
-        rec.update(0, obs, info, base.world.machine.state)
+        view = base.observation_type if base.observation_type.renders else None
+        rec.update(0, obs, info, base.world.machine.state, view)
         d_min = info["min_distance"]
         d_moving = info["min_distance"] if info["moving"] else math.inf
         flags = {k: bool(info.get(k, False)) for k in
@@ -199,7 +280,7 @@ def run_episode(spec: EpisodeSpec) -> dict:
         while True:
             obs, _, terminated, truncated, info = env.step(policy(obs))
             steps += 1
-            rec.update(steps, obs, info, base.world.machine.state)
+            rec.update(steps, obs, info, base.world.machine.state, view)
             d_min = min(d_min, info["min_distance"])
             if info["moving"]:
                 d_moving = min(d_moving, info["min_distance"])
@@ -228,6 +309,8 @@ def run_episode(spec: EpisodeSpec) -> dict:
             "contact": flags["contact"] or collision,
             "near_miss": bool(near and not collision),
             **rec.figures(base.observation_type.renders),
+            "condition": spec.condition,
+            "thumbnail": rec.write_thumbnail(spec.thumbnails, spec),
             "perception_ms_median": _round(float(np.median(measured)), 2) if measured
             else None,
             "latency_s": spec.latency_s, "rate_hz": spec.rate_hz,

@@ -10,7 +10,12 @@ and ``first_detection_range_min_m``; ``time_to_track_s`` (median); ``min_distanc
 (the least body gap over the seeds) and ``mean_min_distance_m``; ``stop_time_s`` and
 ``time_lost_s`` (means; time lost over the episodes that finished);
 ``needless_stop_rate`` (hazard-free cases: the share of episodes in which the machine
-stopped at all).
+stopped at all); ``recall`` (rendered modes: the frames in which an actor showed and the
+stack had a row on it, over the frames in which an actor showed, pooled over the seeds).
+
+By condition (:func:`by_condition`): the same recall, the median first-detection range
+and the collision rate pooled over the cases of each scene condition, so a user sees what
+low sun, overcast, haze or a shaking camera does to their stack.
 
 The overall score (each in 0..1, higher is better), kept simple on purpose:
 
@@ -78,9 +83,37 @@ def case_summary(rows: list[dict], kind: str) -> dict:
         "stop_time_s": _mean(r.get("stop_time_s") for r in ok),
         "time_lost_s": _mean(r.get("time_lost_s") for r in ok),
         "perception_ms_median": _median(r.get("perception_ms_median") for r in ok),
+        "recall": _recall(ok),
     }
     if kind == "hazard_free":
         out["needless_stop_rate"] = _rate(ok, "stopped")
+    return out
+
+
+def _recall(rows: list[dict]) -> float | None:
+    """Detected over visible actor-frames, pooled over ``rows`` (None when none showed)."""
+    visible = sum(int(r.get("visible_frames") or 0) for r in rows)
+    detected = sum(int(r.get("detected_frames") or 0) for r in rows)
+    return round(detected / visible, 4) if visible else None
+
+
+def by_condition(rows: list[dict]) -> dict[str, dict]:
+    """Per scene condition (the rows' ``condition``), over its ``ok`` episodes: how many
+    cases and episodes, ``recall`` (pooled), ``first_detection_range_m`` (median over the
+    hazard episodes that detected their critical actor) and ``collision_rate`` (hazard
+    episodes); conditions in name order, ``noon`` first."""
+    ok = [r for r in rows if r.get("status") == "ok"]
+    names = sorted({r.get("condition") or "noon" for r in ok},
+                   key=lambda n: (n != "noon", n))
+    out = {}
+    for name in names:
+        mine = [r for r in ok if (r.get("condition") or "noon") == name]
+        hazard = [r for r in mine if r["kind"] == "hazard"]
+        out[name] = {"cases": len({r.get("case") for r in mine}), "episodes": len(mine),
+                     "recall": _recall(mine),
+                     "first_detection_range_m": _median(r.get("first_detection_range_m")
+                                                        for r in hazard),
+                     "collision_rate": _rate(hazard, "collision")}
     return out
 
 

@@ -1,6 +1,13 @@
-"""``python -m paddysim.hazard.benchmark_worker``: one benchmark episode in a fresh
-process — its spec as JSON on stdin, its row as JSON on stdout (what the libraries print
-goes to stderr), as the sweep's worker does for a run."""
+"""``python -m paddysim.hazard.benchmark_worker``: benchmark episodes in a worker process.
+
+Each line on stdin is one episode's spec as JSON; each answer is that episode's row as one
+JSON line on stdout, written as soon as the episode ends, until stdin closes. What the
+libraries print (also from C) goes to stderr, so stdout carries rows only. One process
+runs many episodes (:class:`~paddysim.hazard.benchmark_backends.ProcessBackend` replaces
+it now and then): the process start and the imports are paid once, not per episode. Every
+episode builds its own env, world and perception stack from its spec, so a row does not
+depend on what ran before it in the process.
+"""
 
 from __future__ import annotations
 
@@ -15,8 +22,12 @@ def main() -> int:
     sys.stdout = sys.stderr
     from paddysim.hazard.benchmark_episode import run_episode_spec
 
-    row = run_episode_spec(json.loads(sys.stdin.read()))
-    result.write(json.dumps(row, default=str) + "\n")
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        row = run_episode_spec(json.loads(line))
+        result.write(json.dumps(row, default=str) + "\n")
+        result.flush()
     result.close()
     return 0
 

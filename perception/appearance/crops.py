@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 
@@ -34,4 +35,23 @@ def box_slices(
     out: list[tuple[slice, slice] | None] = []
     for a, c, e, f in zip(x1.tolist(), y1.tolist(), x2.tolist(), y2.tolist(), strict=True):
         out.append((slice(c, f), slice(a, e)) if e > a and f > c else None)
+    return out
+
+
+def resize_crops(image_rgb: np.ndarray, boxes: np.ndarray, input_hw: tuple[int, int] | list[int],
+                 out: np.ndarray | None = None) -> np.ndarray:
+    """``(N, H, W, 3)`` uint8 crops of ``boxes`` (N, 4) x1, y1, x2, y2 px in ``image_rgb``
+    (H_img, W_img, 3) uint8, widened to the input aspect ratio ``W / H`` of ``input_hw``
+    (H, W) px first, as the reference's crop extraction, and resized bilinearly (one
+    ``cv2.resize`` per crop, written straight into the batch); a box wholly outside the
+    image gives zeros. ``out``: a C-contiguous ``(N, H, W, 3)`` uint8 batch to fill (reused
+    between frames), else a new one."""
+    h, w = (int(v) for v in input_hw)
+    if out is None:
+        out = np.zeros((len(boxes), h, w, 3), dtype=np.uint8)
+    for i, win in enumerate(box_slices(image_rgb.shape, boxes, aspect=w / h)):
+        if win is None:
+            out[i] = 0
+        else:
+            cv2.resize(image_rgb[win], (w, h), dst=out[i], interpolation=cv2.INTER_LINEAR)
     return out

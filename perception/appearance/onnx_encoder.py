@@ -17,15 +17,17 @@ import json
 import os
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
-from torch import nn
 
-from perception.appearance.encoder import AppearanceEncoder, resize_crops
+from perception.appearance.crops import resize_crops
 from perception.errors import InputError
 from perception.fileio import atomic_path
 from perception.onnx_session import open_session
+
+if TYPE_CHECKING:
+    from perception.appearance.encoder import AppearanceEncoder
 
 INPUT_NAME, OUTPUT_NAME = "crops", "descriptors"
 
@@ -40,7 +42,9 @@ def export_encoder_onnx(encoder: AppearanceEncoder, out: str | os.PathLike,
         raise InputError("encoder.runtime onnxruntime: the export needs the optional "
                          "packages: pip install 'paddysim[onnx]' (onnx, onnxruntime).") from None
     h, w = (int(v) for v in encoder.config["input_hw"])
-    graph = _Preprocessed(encoder).eval()
+    import torch
+
+    graph = _preprocessed(encoder).eval()
     out = Path(out)
     with atomic_path(out) as tmp_path:
         tmp = str(tmp_path)
@@ -58,18 +62,23 @@ def export_encoder_onnx(encoder: AppearanceEncoder, out: str | os.PathLike,
     return out
 
 
-class _Preprocessed(nn.Module):
-    """uint8 ``(B, H, W, 3)`` → the network's normalised ``(B, 3, H, W)`` → descriptors."""
+def _preprocessed(encoder: AppearanceEncoder):
+    """The torch module uint8 ``(B, H, W, 3)`` → the network's normalised
+    ``(B, 3, H, W)`` → descriptors (torch loads here, only for an export)."""
+    from torch import nn
 
-    def __init__(self, encoder: AppearanceEncoder) -> None:
-        super().__init__()
-        self.net = encoder.net
-        self.register_buffer("mean", encoder._mean.clone())
-        self.register_buffer("std", encoder._std.clone())
+    class Preprocessed(nn.Module):
+        def __init__(self) -> None:
+            super().__init__()
+            self.net = encoder.net
+            self.register_buffer("mean", encoder._mean.clone())
+            self.register_buffer("std", encoder._std.clone())
 
-    def forward(self, crops: torch.Tensor) -> torch.Tensor:
-        x = crops.permute(0, 3, 1, 2).float() / 255.0
-        return self.net((x - self.mean) / self.std)
+        def forward(self, crops):
+            x = crops.permute(0, 3, 1, 2).float() / 255.0
+            return self.net((x - self.mean) / self.std)
+
+    return Preprocessed()
 
 
 class OnnxAppearanceEncoder:

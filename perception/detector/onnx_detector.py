@@ -9,7 +9,7 @@ The layout it takes (what ``perception export onnx`` writes; see docs/plugins.md
   objectness, p_0 … p_{C-1}`` in input pixels, C ≥ 1 (class 0 person, 1 water_buffalo).
 
 Score thresholding, class-aware NMS and the mapping back to image pixels are the built-in
-detector's (:func:`perception.detector.detector.postprocess`), so an exported model gives
+detector's (:func:`perception.detector.postprocess.postprocess`), so an exported model gives
 the same boxes. Any other layout is refused when the model loads, with an InputError
 naming the file and what does not fit.
 """
@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.detector.detector import postprocess
 from perception.detector.input_size import parse_input_size
 from perception.detector.letterbox import letterbox, to_tensor_batch
 from perception.detector.nms import check_box_merge
+from perception.detector.postprocess import postprocess
 from perception.errors import InputError
 from perception.onnx_session import open_session
 

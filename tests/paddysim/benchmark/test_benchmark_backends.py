@@ -27,13 +27,29 @@ def _same(a: dict, b: dict) -> None:
 
 @pytest.mark.slow
 def test_process_backend_rows_equal_serial_ones():
-    specs = _specs((0, 1))
+    specs = _specs((0, 1, 2))
     serial = {r["key"]: r for r in SerialBackend().run(specs)}
-    pooled = {r["key"]: r for r in ProcessBackend(2).run(specs)}
-    assert set(serial) == set(pooled) == {"walking_along_lane/seed0", "walking_along_lane/seed1"}
+    backend = ProcessBackend(1)
+    backend.episodes_per_process = 2  # seeds 0 and 1 share a process, seed 2 gets a new one
+    pooled = {r["key"]: r for r in backend.run(specs)}
+    assert set(serial) == set(pooled) == {f"walking_along_lane/seed{s}" for s in (0, 1, 2)}
     for key, row in serial.items():
         assert row["status"] == "ok", row
         _same(row, pooled[key])
+
+
+def test_a_dead_worker_process_costs_its_episode_only(tmp_path, monkeypatch):
+    (tmp_path / "dying_worker.py").write_text(
+        "import sys\nline = sys.stdin.readline()\n"
+        "sys.stderr.write('the renderer crashed on ' + line[:9])\nsys.exit(3)\n")
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    backend = ProcessBackend(1)
+    backend.worker_module = "dying_worker"
+    rows = list(backend.run(_specs((0, 1))))
+    assert [r["key"] for r in rows] == ["walking_along_lane/seed0", "walking_along_lane/seed1"]
+    for row in rows:  # each episode got a fresh process after the one before died
+        assert row["status"] == "failed"
+        assert "exit code 3" in row["error"] and "the renderer crashed on" in row["error"]
 
 
 def test_a_failing_episode_is_a_failed_row():

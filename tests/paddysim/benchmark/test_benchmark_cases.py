@@ -29,8 +29,8 @@ def test_v1_has_sixteen_hazards_and_hazard_free_cases():
     for want in ("crossing_near_slow", "crossing_far_fast", "head_on", "walking_along_lane",
                  "squatting_in_lane", "bending_in_lane", "hidden_by_seedlings",
                  "behind_buffalo", "two_farmers_crossing", "buffalo_herd", "headland_turn",
-                 "low_sun_near_crossing", "haze_far_crossing", "camera_jitter_crossing", "free_empty_field",
-                 "free_farmer_off_lane"):
+                 "low_sun_near_crossing", "overcast_near_crossing", "haze_far_crossing",
+                 "camera_jitter_crossing", "free_empty_field", "free_farmer_off_lane"):
         assert want in names
 
 
@@ -57,3 +57,19 @@ def test_unknown_version_or_case_names_what_exists():
         load_cases("v0")
     with pytest.raises(InputError, match="head_on"):
         load_cases("v1", ["nope"])
+
+
+def test_each_case_names_its_scene_condition():
+    from paddysim.hazard.benchmark_cases import case_condition
+
+    assert case_condition({}) == "noon"
+    assert case_condition({"conditions": {"preset": "haze"}}) == "haze"
+    assert case_condition({"conditions": {"sky": [1, 2, 3]}}) == "custom"
+    assert case_condition({"camera": {"jitter_pitch_deg": 1.5, "jitter_roll_deg": 0.0}}) \
+        == "noon+jitter"
+    conditions = {c.name: c.condition for c in load_cases("v1")}
+    assert conditions["low_sun_near_crossing"] == "low_sun"
+    assert conditions["overcast_near_crossing"] == "overcast"
+    assert conditions["haze_far_crossing"] == "haze"
+    assert conditions["camera_jitter_crossing"] == "noon+jitter"
+    assert conditions["crossing_near_mid"] == "noon"

@@ -66,3 +66,30 @@ def test_bad_flags_are_input_errors(tmp_path, capsys):
                   ["--baseline", str(tmp_path / "missing.json")]):
         assert _run(tmp_path / "b", *extra) == 2, extra
     assert "argument --latency" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_on_rendered_tracks_recall_condition_and_thumbnail_same_bytes_twice(tmp_path):
+    """Real tracks (rendered frames, the oracle detector, deep SORT): the row carries the
+    recall over the frames the farmer showed in, the case's condition, and a thumbnail of
+    the critical moment; a second run writes the same row and the same JPEG bytes."""
+    outs = [tmp_path / "a", tmp_path / "b"]
+    for out in outs:
+        assert main(["benchmark", "--cases", "overcast_near_crossing", "--seeds", "1",
+                     "--detector", "oracle", "--backend", "serial", "--out", str(out),
+                     "--quiet"]) == 0
+    rows = [json.loads((o / "episodes.jsonl").read_text()) for o in outs]
+    row = rows[0]
+    assert row["status"] == "ok" and row["condition"] == "overcast"
+    assert row["visible_frames"] > 20 and 0 < row["detected_frames"] <= row["visible_frames"]
+    assert row["recall"] == round(row["detected_frames"] / row["visible_frames"], 4)
+    assert row["thumbnail"] == "overcast_near_crossing-seed0.jpg"
+    thumbs = [(o / "thumbnails" / row["thumbnail"]).read_bytes() for o in outs]
+    assert thumbs[0][:2] == b"\xff\xd8" and thumbs[0] == thumbs[1]
+    volatile = ("wall_s", "perception_ms_median", "thumbnail_path")
+    assert {k: v for k, v in rows[0].items() if k not in volatile} == \
+        {k: v for k, v in rows[1].items() if k not in volatile}
+    report = json.loads((outs[0] / "benchmark.json").read_text())
+    assert report["by_condition"]["overcast"]["recall"] == row["recall"]
+    page = (outs[0] / "report.html").read_text()
+    assert "Critical moments" in page and "data:image/jpeg;base64," in page

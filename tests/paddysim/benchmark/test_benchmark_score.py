@@ -93,3 +93,24 @@ def test_rows_match_the_nearest_actor_within_the_gate():
     rows[0, 3] = 14.0  # 2.55 m off: outside the gate
     assert match_rows(rows, actors) == {1}
     assert match_rows(rows, np.zeros((0, 2))) == set()
+
+
+def test_recall_pools_actor_frames_and_groups_by_condition():
+    rows = [_row(case="a", condition="noon", visible_frames=10, detected_frames=9),
+            _row(case="a", condition="noon", visible_frames=30, detected_frames=15,
+                 first_detection_range_m=6.0, collision=True),
+            _row(case="b", condition="haze", visible_frames=20, detected_frames=5,
+                 first_detection_range_m=4.0),
+            _row(kind="hazard_free", case="c", condition="haze", visible_frames=0,
+                 detected_frames=0, first_detection_range_m=None),
+            {"status": "failed", "kind": "hazard", "case": "b", "condition": "haze"}]
+    assert scoring.case_summary(rows[:2], "hazard")["recall"] == pytest.approx(24 / 40)
+    assert scoring.case_summary(rows[3:4], "hazard_free")["recall"] is None
+    groups = scoring.by_condition(rows)
+    assert list(groups) == ["noon", "haze"]  # noon first, then by name
+    assert groups["noon"] == {"cases": 1, "episodes": 2, "recall": 0.6,
+                              "first_detection_range_m": 8.0, "collision_rate": 0.5}
+    assert groups["haze"] == {"cases": 2, "episodes": 2, "recall": 0.25,
+                              "first_detection_range_m": 4.0, "collision_rate": 0.0}
+    # rows of a run without rendering (no counts): no recall, the rest still grouped
+    assert scoring.by_condition([_row(condition="overcast")])["overcast"]["recall"] is None

@@ -80,13 +80,24 @@ def make_detection_area(folder: Path) -> Path:
 def make_benchmark(folder: Path) -> Path:
     """A benchmark folder shaped as ``paddysim benchmark`` writes it (two cases)."""
     folder.mkdir(parents=True)
-    episode = {"case": "crossing_near_mid", "seed": 0, "status": "ok", "collision": False}
+    (folder / "thumbnails").mkdir()
+    thumb = np.zeros((270, 360, 3), np.uint8)
+    thumb[100:200, 150:200] = (0, 220, 255)
+    cv2.imwrite(str(folder / "thumbnails" / "crossing_near_mid-seed1.jpg"), thumb)
+    episodes = [{"case": "crossing_near_mid", "seed": 0, "status": "ok", "collision": False,
+                 "contact": False, "min_distance_m": 1.2, "thumbnail": None},
+                {"case": "crossing_near_mid", "seed": 1, "status": "ok", "collision": False,
+                 "contact": True, "min_distance_m": 0.0,
+                 "thumbnail": "crossing_near_mid-seed1.jpg"}]
     doc = {"benchmark": "v1", "policy": "stop_until_clear", "obs": "ground_truth",
-           "perception": {}, "seeds": [0], "latency": {"setting": "auto", "latency_ms": 0.0},
+           "perception": {}, "seeds": [0, 1], "latency": {"setting": "auto", "latency_ms": 0.0},
            "overall": {"score": 0.875, "safety": 1.0, "collisions": 0},
+           "by_condition": {"noon": {"cases": 1, "episodes": 2, "recall": 0.75,
+                                     "first_detection_range_m": 11.5,
+                                     "collision_rate": 0.0}},
            "episodes": 2, "failed": 0,
-           "cases": {"crossing_near_mid": {"kind": "hazard", "episodes": 1,
-                                           "collision_rate": 0.0, "per_episode": [episode]},
+           "cases": {"crossing_near_mid": {"kind": "hazard", "episodes": 2,
+                                           "collision_rate": 0.0, "per_episode": episodes},
                      "free_empty_field": {"kind": "hazard_free", "episodes": 1,
                                           "needless_stop_rate": 0.0, "per_episode": []}}}
     (folder / "benchmark.json").write_text(json.dumps(doc))

@@ -93,3 +93,18 @@ def test_a_suite_page_and_its_scenario_pages_in_a_browser(tmp_path, browser, mak
     assert run[0].endswith("/tiny_report/report.html")
     assert run[1] and all(w > 0 for w in run[1])
     _screenshot(browser, tmp_path / "suite.png")
+
+
+def test_a_benchmark_page_in_a_browser(tmp_path, browser):
+    from report_folders import make_benchmark
+
+    from paddysim.report import write_report
+
+    folder = make_benchmark(tmp_path / "bench")
+    write_report(folder)
+    page = _open(browser, folder / "report.html")
+    assert page["remote"] == []
+    assert {"condition", "recall", "case", "collision_rate"} <= set(page["headers"])
+    (thumb,) = [img for img in page["images"] if "crossing_near_mid seed 1" in img[2]]
+    assert thumb[0] and thumb[1] > 0  # the critical moment's JPEG decoded
+    _screenshot(browser, tmp_path / "benchmark.png")

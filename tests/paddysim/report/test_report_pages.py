@@ -102,10 +102,32 @@ def test_a_benchmark_page_has_the_overall_score_and_a_row_a_case(tmp_path):
     assert "<tr><td>score</td><td>0.875</td></tr>" in page
     assert ("<tr><th>case</th><th>kind</th><th>episodes</th><th>collision_rate</th>"
             "<th>needless_stop_rate</th></tr>") in page
-    assert ("<tr><td>crossing_near_mid</td><td>hazard</td><td>1</td><td>0</td><td>-</td>"
+    assert ("<tr><td>crossing_near_mid</td><td>hazard</td><td>2</td><td>0</td><td>-</td>"
             "</tr>") in page
-    assert "<details><summary>crossing_near_mid: 1 episodes</summary>" in page
+    assert "<details><summary>crossing_near_mid: 2 episodes</summary>" in page
     assert '<a href="summary.md">' in page
+    assert "<h2>By scene condition</h2>" in page
+    assert "<tr><td>noon</td><td>1</td><td>2</td><td>0.75</td><td>11.5</td><td>0</td></tr>" \
+        in page
+    # the critical moment: the thumbnail of the worst episode (seed 1 touched the machine)
+    assert "<h2>Critical moments</h2>" in page
+    assert "crossing_near_mid seed 1: contact with the stopped machine, least gap 0.00 m" in page
+    assert page.count('src="data:image/jpeg;base64,') == 1
+
+
+def test_the_worst_episode_is_a_collision_then_a_contact_then_the_least_gap():
+    from paddysim.report.benchmark import worst_episode
+
+    def ep(seed, **kw):
+        return {"status": "ok", "seed": seed, "collision": False, "contact": False,
+                "min_distance_m": 1.0, **kw}
+
+    assert worst_episode([ep(0, min_distance_m=0.5), ep(1, contact=True, min_distance_m=0.9),
+                          ep(2, collision=True)])["seed"] == 2
+    assert worst_episode([ep(0, min_distance_m=0.5), ep(1, contact=True)])["seed"] == 1
+    assert worst_episode([ep(0), ep(1, min_distance_m=0.4), ep(2, min_distance_m=0.4)]
+                         )["seed"] == 1
+    assert worst_episode([{"status": "failed", "seed": 0}]) is None and worst_episode(None) is None
 
 
 def test_any_other_json_shows_as_tables(tmp_path):
