@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 from perception.clitools import fraction, non_negative, positive, seed
@@ -54,7 +55,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v.add_argument("--set", dest="settings", action="append", default=[], metavar="KEY=VALUE",
                    help="env setting, as for eval-policy")
     v.add_argument("--json", dest="json_out", default=None,
-                   help="write the JSON here (rewritten after every cell)")
+                   help="write the JSON here (rewritten after every job); an existing file "
+                   "of the same settings is resumed: only the missing jobs run")
+    v.add_argument("--workers", type=positive(int), default=1,
+                   help="jobs (policy, scenario, mode) at a time, each in a fresh process "
+                   "with one thread per pool (1: all here)")
     v.add_argument("--check", action="store_true",
                    help="exit 1 when a compared cell disagrees")
     v.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -174,6 +179,61 @@ def per_variable_main(args: argparse.Namespace) -> int:
     return 1 if args.check and report["passing"] < report["judged"] else 0
 
 
+def _resumed(json_out: str | None, fingerprint: dict) -> dict:
+    """The finished jobs of an earlier ``--json`` run with the same settings; {} when
+    there is none. A file of other settings is refused rather than overwritten."""
+    from perception.errors import InputError
+
+    path = Path(json_out) if json_out else None
+    if path is None or not path.is_file():
+        return {}
+    try:
+        old = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise InputError(f"--json {path}: exists and is not a validation JSON ({err}); "
+                         "use another file") from None
+    if not isinstance(old, dict) or not isinstance(old.get("results"), dict):
+        raise InputError(f"--json {path}: exists and holds no resumable results (no "
+                         "'results' mapping); use another file")
+    if old.get("fingerprint") != fingerprint:
+        theirs = old.get("fingerprint") or {}
+        differ = sorted(k for k in set(fingerprint) | set(theirs)
+                        if fingerprint.get(k) != theirs.get(k))
+        raise InputError(f"--json {path}: holds a validation of other settings (differs in "
+                         f"{', '.join(differ)}); resuming would mix the two. Use another "
+                         "file or the same flags as before.")
+    return dict(old["results"])
+
+
+def _run_pool(todo: list, args, config: dict, results: dict, publish, bar) -> None:
+    """The jobs on ``args.workers`` fresh processes (spawned, one thread per pool)."""
+    import multiprocessing
+    import os
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from paddysim.pem import validate
+    from paddysim.sweep.worker import THREAD_VARIABLES
+
+    os.environ.update(THREAD_VARIABLES)  # inherited by the spawned workers
+    with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")
+                             ) as pool:
+        pending = {pool.submit(validate.run_job_in_worker,
+                               (name, s, m, args.episodes, args.seed, config))
+                   for name, s, m in todo}
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    key, summary = fut.result()
+                    results[key] = summary
+                    publish()
+                    if bar is not None:
+                        bar.update(args.episodes)
+        finally:
+            for fut in pending:
+                fut.cancel()
+
+
 def validate_main(args: argparse.Namespace) -> int:
     import sys
 
@@ -214,25 +274,47 @@ def validate_main(args: argparse.Namespace) -> int:
     args.scenario = scenarios[0]
     config = env_config(args)
     config["perception"]["pem"] = model
+    from perception.fileio import file_sha256
+
+    # what a job's result depends on: the model's bytes (not its path, so that a clone
+    # resumes), the seeds and the env settings (not the scenario: each job names its own)
+    env_settings = {k: v for k, v in config.items() if k != "scenario"}
+    env_settings["perception"] = {k: v for k, v in config["perception"].items() if k != "pem"}
+    fingerprint = json.loads(json.dumps(
+        {"model_sha256": file_sha256(Path(model)), "episodes": args.episodes,
+         "first_seed": args.seed, "config": env_settings}, default=str))
+    results = _resumed(args.json_out, fingerprint)
     report = {"model": model, "episodes": args.episodes,
               "seeds": [args.seed, args.seed + args.episodes - 1], "tolerance": args.tolerance,
               "modes": modes, "policies": names, "scenarios": scenarios,
-              "detector": config["perception"]["detector"]["kind"], "rows": []}
+              "detector": config["perception"]["detector"]["kind"],
+              "fingerprint": fingerprint, "rows": [], "results": results}
+    # real tracks first: the longest jobs, so that the pool's tail is short
+    todo = [(name, s, m) for m in sorted(modes, key=lambda m: m != "tracks")
+            for s in scenarios for name in names
+            if validate.job_key(name, s, m) not in results]
+
+    def publish() -> None:
+        report["rows"] = [validate.make_row(name, s, modes, results, args.tolerance)
+                          for s in scenarios for name in names]
+        validate.tally(report)
+        if args.json_out:
+            write_json_atomic(Path(args.json_out), report)
+
     bar = None
     if not args.quiet and sys.stderr.isatty():
         from tqdm import tqdm
 
-        bar = tqdm(total=args.episodes * len(modes) * len(names) * len(scenarios),
-                   unit="episode", file=sys.stderr)
+        bar = tqdm(total=args.episodes * len(todo), unit="episode", file=sys.stderr)
     try:
-        for s in scenarios:
-            for name in names:
-                report["rows"].append(validate.cell(name, s, modes, args.episodes, args.seed,
-                                                    config, args.tolerance,
-                                                    bar.update if bar else None))
-                validate.tally(report)
-                if args.json_out:
-                    write_json_atomic(Path(args.json_out), report)
+        if args.workers > 1 and len(todo) > 1:
+            _run_pool(todo, args, config, results, publish, bar)
+        else:
+            for name, s, m in todo:
+                results[validate.job_key(name, s, m)] = validate.run_job(
+                    name, s, m, args.episodes, args.seed, config, bar.update if bar else None)
+                publish()
+        publish()
     finally:
         if bar is not None:
             bar.close()

@@ -73,3 +73,83 @@ def test_validate_bad_input_exits_2(args, capsys):
     assert cli_main(["pem", "validate", *args, "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and err.strip()
+
+
+def test_spearman_by_hand():
+    assert validate.spearman([1.0, 2.0, 3.0], [10.0, 20.0, 30.0]) == 1.0
+    assert validate.spearman([1.0, 2.0, 3.0], [3.0, 2.0, 1.0]) == -1.0
+    # ties take average ranks: (1.5, 1.5, 3) against (1, 2.5, 2.5) correlate at 0.5
+    assert validate.spearman([0.0, 0.0, 1.0], [0.0, 1.0, 1.0]) == 0.5
+    assert validate.spearman([0.0, 0.0, 0.0], [0.0, 1.0, 1.0]) is None  # a constant side
+    assert validate.spearman([0.0, 1.0], [0.0, 1.0]) is None  # too few policies
+
+
+def _cell(collisions: list[bool], times: list[float]) -> dict:
+    return {"per_episode": [{"collision": c, "reached_goal": not c, "time_s": t}
+                            for c, t in zip(collisions, times, strict=True)]}
+
+
+def test_policy_level_agreement_pools_scenarios():
+    rows = [
+        {"policy": "a", "scenario": "s1", "pem": _cell([True, False], [0, 40]),
+         "tracks": _cell([True, True], [0, 0])},
+        {"policy": "a", "scenario": "s2", "pem": _cell([False, False], [30, 50]),
+         "tracks": _cell([False, False], [35, 45])},
+        {"policy": "b", "scenario": "s1", "pem": _cell([False, False], [60, 60]),
+         "tracks": _cell([False, False], [70, 70])},
+        {"policy": "c", "scenario": "s1", "pem": _cell([True, True], [0, 0]),
+         "tracks": _cell([True, False], [0, 20])},
+    ]
+    level = validate.rank_agreement(rows, ["a", "b", "c", "d"], tolerance=0.1)
+    a = level["per_policy"]["a"]
+    assert a["scenarios"] == 2 and a["pem"]["episodes"] == 4
+    assert a["pem"]["collision_rate"] == 0.25 and a["tracks"]["collision_rate"] == 0.5
+    assert a["pem"]["mean_time_to_finish_s"] == 40.0  # (40 + 30 + 50) / 3
+    assert a["collision_gap"] == -0.25 and not a["within_tolerance"]
+    assert level["per_policy"]["d"] == {"scenarios": 0}  # not run: not compared
+    assert level["compared_policies"] == 3 and level["within_tolerance"] == 1
+    # collision pem (0.25, 0, 1) against tracks (0.5, 0, 0.5): ranks (2, 1, 3) / (2.5, 1, 2.5)
+    assert level["spearman_collision_rate"] == pytest.approx(0.866, abs=1e-3)
+    # time: c never finished under pem, so only a and b are timed: too few for a rank
+    assert level["spearman_time_to_finish"] is None
+    assert level["distinct_tracks_collision_rates"] == 2
+
+
+def test_validate_resumes_only_the_missing_jobs(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "v.json"
+    calls = []
+    real = validate.run_job
+
+    def counting(policy, scenario, mode, *rest, **kw):
+        calls.append((policy, mode))
+        return real(policy, scenario, mode, *rest, **kw)
+
+    monkeypatch.setattr(validate, "run_job", counting)
+    base = ["pem", "validate", "--scenarios", "head_on_approach", "--episodes", "1",
+            "--modes", "ground_truth,pem", "--json", str(out), "--quiet"]
+    assert cli_main([*base, "--policies", "always_go"]) == 0
+    assert sorted(calls) == [("always_go", "ground_truth"), ("always_go", "pem")]
+    first = json.loads(out.read_text())
+    calls.clear()
+    assert cli_main([*base, "--policies", "always_go,stop_if_in_path"]) == 0
+    assert sorted(calls) == [("stop_if_in_path", "ground_truth"), ("stop_if_in_path", "pem")]
+    again = json.loads(out.read_text())
+    assert again["results"]["always_go|head_on_approach|pem"] == \
+        first["results"]["always_go|head_on_approach|pem"]
+    assert [r["policy"] for r in again["rows"]] == ["always_go", "stop_if_in_path"]
+    assert again["policy_level"]["per_policy"]["stop_if_in_path"]["pem"]["episodes"] == 1
+    # other settings into the same file: refused (exit 2), the file kept as it was
+    capsys.readouterr()
+    assert cli_main([*base[:5], "2", *base[6:], "--policies", "always_go"]) == 2
+    assert "differs in episodes" in capsys.readouterr().err
+    assert json.loads(out.read_text()) == again
+
+
+@pytest.mark.slow
+def test_validate_on_two_workers_equals_one(tmp_path):
+    args = ["pem", "validate", "--policies", "always_go,stop_until_clear", "--scenarios",
+            "head_on_approach", "--episodes", "1", "--modes", "ground_truth,pem", "--quiet"]
+    assert cli_main([*args, "--json", str(tmp_path / "one.json")]) == 0
+    assert cli_main([*args, "--json", str(tmp_path / "two.json"), "--workers", "2"]) == 0
+    one, two = (json.loads((tmp_path / f"{n}.json").read_text()) for n in ("one", "two"))
+    assert one["results"] == two["results"] and one["rows"] == two["rows"]
