@@ -42,7 +42,9 @@ test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow"
 
 # Remake exactly what ships in assets/models/ (experiments/models.py: SHIPPED) and its
-# cards, from scratch: about 4 h on 2 CPU cores. Data and training go under data/.
+# cards, from scratch: about 4 h on 2 CPU cores; then refit the error model v2 on the new
+# stack and validate it (SHIPPED_PEM, into assets/pem/): about 3 h more, most of it the
+# per-policy validation on real tracks. Data and training go under data/.
 models: $(STAMP)
 	$(BIN)/python -m experiments.models --data data --out assets/models
 

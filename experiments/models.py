@@ -1,6 +1,9 @@
 """Remake what ships in ``assets/models/`` from scratch (``make models``): generate the
 data, train the improved and the standard lite detectors and the appearance encoder,
-measure them on held-out data, copy the shipped files and write their model cards.
+measure them on held-out data, copy the shipped files and write their model cards; then
+refit the perception error model v2 on closed-loop runs of the stack just made (it must be
+refitted whenever the detector or the tracker changes) and validate it per variable and
+per policy (``assets/pem/``).
 
 ``python -m experiments.models [--data data] [--out assets/models] [--step NAME]…
 [--cards-only] [--list]``
@@ -50,6 +53,20 @@ REID_HELDOUT_IMAGES, REID_HELDOUT_SEED = 720, 5021
 REID_EPOCHS, REID_LR = "10", "3e-4"
 IDENTITY_SCENES = ("identity_crew_row,identity_herd,identity_cross_return,"
                    "identity_hidden_by_buffalo,two_farmers_overlap")
+# the perception error model v2: 120-frame closed-loop runs of these scenes with the stack
+# made above, seed 11 to fit and seed 21 held out; the renderer's geometry from five of
+# them; per policy, these policies on the env's default scenes, 20 episodes from seed 0
+PEM_SCENES = ("head_on_approach", "crossing_farmer", "buffalo_crossing", "far_field",
+              "farmer_leading_buffalo", "farmer_postures", "two_farmers_overlap",
+              "identity_hidden_by_buffalo")
+PEM_FIT_SEED, PEM_HELDOUT_SEED, PEM_FRAMES = 11, 21, 120
+PEM_GEOMETRY_SCENES = ("head_on_approach,two_farmers_overlap,identity_hidden_by_buffalo,"
+                       "farmer_leading_buffalo,crossing_farmer")
+PEM_POLICIES = ("always_go,stop_if_in_path,slow_down_by_ttc,stop_until_clear,"
+                "assets/policies/ppo-bc/policy.zip,assets/policies/ppo-bc/policy-150k.zip,"
+                "assets/policies/ppo-memory/policy.zip,assets/policies/ppo-bc-v2/policy-25k.zip,"
+                "assets/policies/ppo-bc-v2/policy.zip")
+PEM_EPISODES = 20
 
 # The one place that decides what ships: file in the models folder → (the step that
 # makes it, its source under the data folder).
@@ -60,6 +77,12 @@ SHIPPED: dict[str, tuple[str, str]] = {
     "yolov3-lite-loss.png": ("lite", "yolov3-lite/loss.png"),
     "encoder.pt": ("encoder-lookalike", "encoder-lookalike/encoder.pt"),
     "yolov3-paddy-lite-int8.onnx": ("int8-43", "yolov3-paddy-lite-43/best-int8.onnx"),
+}
+# The same for the error model's files, which ship in assets/pem/ (beside --out).
+SHIPPED_PEM: dict[str, tuple[str, str]] = {
+    "pem-v2.json": ("pem-fit", "pem/pem-v2.json"),
+    "validation-v2-variables.json": ("pem-validate-variables", "pem/validation-v2-variables.json"),
+    "validation-v2-policies.json": ("pem-validate-policies", "pem/validation-v2-policies.json"),
 }
 
 
@@ -118,6 +141,8 @@ def steps(data: Path) -> dict[str, list[str]]:
 
     def reid_dataset(images: int, out: str, seed: int) -> list[str]:
         return [*dataset_cmd(data, images, out, seed, 12), "--crops", "--lookalikes"]
+
+    pem = pem_steps(data, sim43, new_enc)
 
     return {
         # the data and the two detectors of Table 3 (8 epochs each)
@@ -198,6 +223,49 @@ def steps(data: Path) -> dict[str, list[str]]:
                          "histogram", "--encoder", "constant", "--json",
                          str(data / "encoder-eval.json")],
         **loop,
+        **pem,
+    }
+
+
+def pem_run_dir(data: Path, scene: str, seed: int) -> Path:
+    """The closed-loop run folder of ``scene`` at ``seed`` the error model's steps use."""
+    return data / "pem" / ("fit" if seed == PEM_FIT_SEED else "heldout") / f"{scene}-s{seed}"
+
+
+def pem_steps(data: Path, weights: str, encoder: str) -> dict[str, list[str]]:
+    """The error model's steps: the runs (the detector ``weights`` and ``encoder`` made
+    above), the renderer's geometry, the fit, and both validations on what the fit never
+    saw (held-out runs; held-out family seeds)."""
+    pd = str(BIN / "paddysim")
+    runs = {}
+    for seed in (PEM_FIT_SEED, PEM_HELDOUT_SEED):
+        for scene in PEM_SCENES:
+            kind = "fit" if seed == PEM_FIT_SEED else "heldout"
+            runs[f"pem-run-{kind}-{scene}"] = [
+                pd, "run", "scenario", scene, "--seed", str(seed), "--frames",
+                str(PEM_FRAMES), "--no-video", "--quiet", "--weights", weights, "--set",
+                f"encoder.weights={encoder}", "--overwrite", "--out",
+                str(pem_run_dir(data, scene, seed))]
+    model = str(data / "pem" / "pem-v2.json")
+    geometry = str(data / "pem" / "geometry.json")
+    held = [str(pem_run_dir(data, s, PEM_HELDOUT_SEED)) for s in PEM_SCENES]
+    return {
+        **runs,
+        "pem-geometry": [pd, "pem", "visibility-check", "--scenarios", PEM_GEOMETRY_SCENES,
+                         "--seed", "0", "--steps", "150", "--json", geometry],
+        "pem-fit": [pd, "pem", "fit", *[str(pem_run_dir(data, s, PEM_FIT_SEED))
+                                        for s in PEM_SCENES],
+                    "--geometry", geometry, "--out", model],
+        "pem-validate-variables": [pd, "pem", "validate", "--per-variable", *held, "--model",
+                                   model, "--json",
+                                   str(data / "pem" / "validation-v2-variables.json")],
+        # resumable: a killed run goes on from the JSON (about 2 h of real tracks on 2 cores)
+        "pem-validate-policies": [pd, "pem", "validate", "--policies", PEM_POLICIES,
+                                  "--episodes", str(PEM_EPISODES), "--model", model,
+                                  "--set", f"perception.detector.weights={weights}",
+                                  "--set", f"perception.encoder.weights={encoder}",
+                                  "--workers", "2", "--quiet", "--json",
+                                  str(data / "pem" / "validation-v2-policies.json")],
     }
 
 
@@ -226,13 +294,16 @@ def relative(log: dict) -> dict:
 
 
 def ship(data: Path, out: Path, log: dict) -> list[str]:
-    """Copy each ``SHIPPED`` file whose step has run from ``data`` into ``out``; the names
-    copied. The only code that writes a shipped weights file."""
+    """Copy each ``SHIPPED`` file whose step has run from ``data`` into ``out`` (and each
+    ``SHIPPED_PEM`` file into ``out``'s sibling ``pem``); the names copied. The only code
+    that writes a shipped weights or error-model file."""
     copied = []
-    for name, (step, source) in SHIPPED.items():
-        if step in log and (data / source).exists():
-            shutil.copyfile(data / source, out / name)
-            copied.append(name)
+    for table, folder in ((SHIPPED, out), (SHIPPED_PEM, out.parent / "pem")):
+        for name, (step, source) in table.items():
+            if step in log and (data / source).exists():
+                folder.mkdir(parents=True, exist_ok=True)
+                shutil.copyfile(data / source, folder / name)
+                copied.append(name)
     return copied
 
 

@@ -1,0 +1,39 @@
+"""`make models` refits the error model on the stack it just made, after it, and validates
+it only on what the fit never saw."""
+
+from __future__ import annotations
+
+from experiments.models import PEM_SCENES, SHIPPED_PEM, ship, steps
+
+
+def test_the_fit_follows_its_runs_and_the_validation_uses_held_out_runs(tmp_path):
+    data = tmp_path / "data"
+    chain = steps(data)
+    names = list(chain)
+    weights = str(data / "yolov3-paddy-lite-43" / "best.pt")
+    encoder = str(data / "encoder-lookalike" / "encoder.pt")
+    fit_runs = [f"pem-run-fit-{s}" for s in PEM_SCENES]
+    assert {step for step, _ in SHIPPED_PEM.values()} <= set(chain)
+    # every run of the stack comes after the steps that make its detector and encoder
+    for run in (*fit_runs, *(f"pem-run-heldout-{s}" for s in PEM_SCENES)):
+        assert names.index(run) > names.index("paddy-lite-43")
+        assert names.index(run) > names.index("encoder-lookalike")
+        cmd = chain[run]
+        assert cmd[cmd.index("--weights") + 1] == weights
+        assert f"encoder.weights={encoder}" in cmd
+    assert names.index("pem-fit") > max(names.index(r) for r in fit_runs)
+    fit_dirs = {a for a in chain["pem-fit"] if "/pem/" in a and a.endswith("-s11")}
+    held_dirs = {a for a in chain["pem-validate-variables"] if a.endswith("-s21")}
+    assert len(fit_dirs) == len(held_dirs) == len(PEM_SCENES) and not fit_dirs & held_dirs
+    policies = chain["pem-validate-policies"]
+    assert f"perception.detector.weights={weights}" in policies
+    assert policies[policies.index("--policies") + 1].count(",") + 1 >= 8
+
+
+def test_the_error_model_ships_into_assets_pem(tmp_path):
+    data, out = tmp_path / "data", tmp_path / "assets" / "models"
+    (data / "pem").mkdir(parents=True)
+    (data / "pem" / "pem-v2.json").write_text("{}")
+    copied = ship(data, out, {"pem-fit": {}})
+    assert copied == ["pem-v2.json"]
+    assert (tmp_path / "assets" / "pem" / "pem-v2.json").read_text() == "{}"
