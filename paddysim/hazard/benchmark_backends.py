@@ -93,8 +93,7 @@ class ProcessBackend:
                     return
                 try:
                     if worker is not None and worker.episodes >= self.episodes_per_process:
-                        worker.close()
-                        worker = None
+                        worker = self._retire(worker)
                     if worker is None:
                         worker = _Worker(self.worker_module)
                         with self._lock:
@@ -102,18 +101,22 @@ class ProcessBackend:
                     row = worker.episode(spec)
                     if row is None:  # the process died: its episode is a failed row
                         row = failed_row(spec, worker.death(), worker.last_wall_s)
-                        worker.close()
-                        worker = None
+                        worker = self._retire(worker)
                 except Exception as err:  # noqa: BLE001 - recorded, the slot goes on
                     row = failed_row(spec, f"benchmark backend: {err!r}")
                     if worker is not None:
                         _kill(worker.proc)
-                        worker.close()
-                        worker = None
+                        worker = self._retire(worker)
                 rows.put(row)
         finally:
             if worker is not None:
-                worker.close()
+                self._retire(worker)
+
+    def _retire(self, worker: _Worker) -> None:
+        """End ``worker``'s process and forget it; None (the slot's next worker)."""
+        worker.close()
+        with self._lock:
+            self._procs.discard(worker.proc)
 
 
 class _Worker:
