@@ -70,7 +70,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--rate", type=positive(float), default=None, metavar="HZ",
                    help="the stack takes a frame this often (default: every env step)")
     p.add_argument("--backend", choices=("serial", "process", "ray"), default="process",
-                   help="serial (this process), process (a pool of fresh processes, "
+                   help="serial (this process), process (long-lived worker processes, "
                         "default) or ray")
     p.add_argument("--address", default=None, help="Ray cluster to join (with --backend ray)")
     p.add_argument("--workers", type=positive(int), default=None,

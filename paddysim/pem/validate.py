@@ -133,12 +133,14 @@ def spearman(a: list[float], b: list[float]) -> float | None:
 
 
 def rank_agreement(rows: list[dict], policies: list[str], tolerance: float = 0.1) -> dict:
-    """Per policy (pooled over the scenarios its rows cover) the collision rate and mean
-    time to finish under pem and tracks with |Δ collision|, and Spearman's ρ between pem
-    and tracks over the policies that have both (module docstring)."""
+    """Per policy (pooled over the scenarios its rows have under both pem and tracks) the
+    collision rate and mean time to finish under each mode with |Δ collision|, and
+    Spearman's ρ between pem and tracks over the policies that have both (module
+    docstring)."""
     per_policy = {}
     for name in policies:
-        mine = [r for r in rows if r["policy"] == name]
+        # only the scenarios run under both: pem and tracks pooled over the same episodes
+        mine = [r for r in rows if r["policy"] == name and "pem" in r and "tracks" in r]
         entry: dict = {"scenarios": len(mine)}
         for mode in ("ground_truth", "pem", "tracks"):
             cells = [r[mode] for r in mine if mode in r]

@@ -99,6 +99,8 @@ def test_policy_level_agreement_pools_scenarios():
          "tracks": _cell([False, False], [70, 70])},
         {"policy": "c", "scenario": "s1", "pem": _cell([True, True], [0, 0]),
          "tracks": _cell([True, False], [0, 20])},
+        # a scenario with pem only (its tracks job not run yet): left out of the pooling
+        {"policy": "c", "scenario": "s2", "pem": _cell([False, False], [50, 50])},
     ]
     level = validate.rank_agreement(rows, ["a", "b", "c", "d"], tolerance=0.1)
     a = level["per_policy"]["a"]
