@@ -139,7 +139,9 @@ def test_validate_resumes_only_the_missing_jobs(tmp_path, monkeypatch, capsys):
     assert again["results"]["always_go|head_on_approach|pem"] == \
         first["results"]["always_go|head_on_approach|pem"]
     assert [r["policy"] for r in again["rows"]] == ["always_go", "stop_if_in_path"]
-    assert again["policy_level"]["per_policy"]["stop_if_in_path"]["pem"]["episodes"] == 1
+    # no tracks mode asked: nothing to compare pem with, so no policy is pooled
+    assert again["policy_level"]["per_policy"]["stop_if_in_path"] == {"scenarios": 0}
+    assert again["policy_level"]["compared_policies"] == 0
     # other settings into the same file: refused (exit 2), the file kept as it was
     capsys.readouterr()
     assert cli_main([*base[:5], "2", *base[6:], "--policies", "always_go"]) == 2
