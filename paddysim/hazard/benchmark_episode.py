@@ -160,6 +160,7 @@ class EpisodeRecorder:
         fresh = late.get("fresh_obstacles")
         stack_hits = match_rows(obs["obstacles"] if fresh is None else fresh, here)
         frame = getattr(view, "frame", None)
+        tracks = None  # the stack's (id, box) pairs, made once a step when a snapshot needs them
         for i, a in enumerate(info["ground_truth"]):
             box = a.get("visible_box")
             if box is not None:
@@ -168,8 +169,9 @@ class EpisodeRecorder:
                 self.visible_frames += 1
                 self.detected_frames += i in stack_hits
                 if frame is not None:
-                    tracks = [(tr.track_id, np.asarray(tr.box, float))
-                              for tr in getattr(view, "tracks", None) or []]
+                    if tracks is None:
+                        tracks = [(tr.track_id, np.asarray(tr.box, float))
+                                  for tr in getattr(view, "tracks", None) or []]
                     self.last_visible[i] = Snapshot(t, frame.rgb, np.asarray(box, float),
                                                     tracks)
             if a["distance"] < self.gaps[i]:
@@ -218,9 +220,8 @@ class EpisodeRecorder:
         snap = None if i is None or folder is None else self.at_closest[i]
         if snap is None:
             return None
-        import cv2
-
         from paddysim.report import images
+        from perception.fileio import write_bytes_atomic
 
         gap = float(self.gaps[i])
         label = f"{spec.case} seed {spec.seed}: t {snap.t:.1f} s, closest gap {gap:.2f} m"
@@ -228,13 +229,7 @@ class EpisodeRecorder:
         name = f"{spec.case}-seed{spec.seed}.jpg"
         path = Path(folder) / name
         path.parent.mkdir(parents=True, exist_ok=True)
-        ok, buf = cv2.imencode(".jpg", cv2.cvtColor(thumb, cv2.COLOR_RGB2BGR),
-                               [cv2.IMWRITE_JPEG_QUALITY, 85])
-        if not ok:
-            return None
-        from perception.fileio import write_bytes_atomic
-
-        write_bytes_atomic(path, buf.tobytes())
+        write_bytes_atomic(path, images.jpeg_bytes(thumb))
         return name
 
 

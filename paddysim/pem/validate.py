@@ -74,15 +74,6 @@ def run_job_in_worker(args: tuple) -> tuple[str, dict]:
     return job_key(policy, scenario, mode), run_job(*args)
 
 
-def cell(policy: str, scenario: str, modes: list[str], episodes: int, first_seed: int,
-         config: dict, tolerance: float, progress: Callable[[], None] | None = None) -> dict:
-    """One (policy, scenario) row, run here: a summary per mode and the pem − tracks gap."""
-    results = {job_key(policy, scenario, m): run_job(policy, scenario, m, episodes,
-                                                     first_seed, config, progress)
-               for m in modes}
-    return make_row(policy, scenario, modes, results, tolerance)
-
-
 def make_row(policy: str, scenario: str, modes: list[str], results: dict,
              tolerance: float) -> dict:
     """The (policy, scenario) row from the jobs' summaries in ``results`` (the modes that

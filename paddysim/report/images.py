@@ -21,13 +21,18 @@ def file_uri(path: Path) -> str:
     return data_uri(path.read_bytes(), _MIME[path.suffix.lower()])
 
 
-def jpeg_uri(rgb: np.ndarray, quality: int = 85) -> str:
-    """``rgb`` encoded as JPEG (deterministic for the same pixels) as a ``data:`` URI."""
+def jpeg_bytes(rgb: np.ndarray, quality: int = 85) -> bytes:
+    """``rgb`` encoded as JPEG (deterministic for the same pixels)."""
     ok, buf = cv2.imencode(".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR),
                            [cv2.IMWRITE_JPEG_QUALITY, quality])
     if not ok:
         raise ValueError("could not encode a thumbnail")
-    return data_uri(buf.tobytes(), "image/jpeg")
+    return buf.tobytes()
+
+
+def jpeg_uri(rgb: np.ndarray, quality: int = 85) -> str:
+    """``rgb`` encoded as JPEG as a ``data:`` URI."""
+    return data_uri(jpeg_bytes(rgb, quality), "image/jpeg")
 
 
 def video_frames(path: Path, wanted: set[int]) -> dict[int, np.ndarray]:
