@@ -154,6 +154,26 @@ def plan(setup: BenchmarkSetup, latency: dict, thumbnails: Path | None = None
             for c in setup.cases for s in setup.seeds]
 
 
+def expected_drive_s(spec: EpisodeSpec) -> float:
+    """Simulated seconds the machine needs for ``goal_distance`` m at its scenario speed:
+    a cheap estimate of an episode's length (stops for a hazard come on top)."""
+    from paddysim.scenario import load_scenario
+
+    speed = float(load_scenario(spec.scenario).data["transplanter"]["speed"])
+    return float(spec.config.get("goal_distance", 0.0)) / max(speed, 1e-6)
+
+
+def longest_first(specs: list[EpisodeSpec]) -> list[EpisodeSpec]:
+    """``specs`` in the order to hand them out: the longest expected drives first (a stable
+    sort, one scenario read per case), so that the last episodes are short and no worker
+    waits long at the end for one still running. Rows do not depend on the order."""
+    expected: dict[str, float] = {}
+    for spec in specs:
+        if spec.scenario not in expected:
+            expected[spec.scenario] = expected_drive_s(spec)
+    return sorted(specs, key=lambda spec: -expected[spec.scenario])
+
+
 def run_benchmark(setup: BenchmarkSetup, out: Path, backend,
                   progress: Callable[[dict], None] | None = None) -> dict:
     """Run what is left of ``setup`` on ``backend``, write the results into ``out`` and
@@ -162,7 +182,7 @@ def run_benchmark(setup: BenchmarkSetup, out: Path, backend,
     latency = _prepare(out, setup)
     specs = plan(setup, latency, out.resolve() / THUMBNAILS)
     rows = read_rows(out / EPISODES)
-    todo = [s for s in specs if rows.get(s.key, {}).get("status") != "ok"]
+    todo = longest_first([s for s in specs if rows.get(s.key, {}).get("status") != "ok"])
     ran = 0
     try:
         if todo:

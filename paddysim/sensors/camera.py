@@ -15,7 +15,7 @@ a scenario's conditions (light, shadows, glare, haze, exposure:
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -27,6 +27,9 @@ from paddysim.world.frustum import Frustum
 
 NEAR, FAR = 0.1, 300.0
 _CAMERA = CAMERA.settings
+# ripple remap maps by (height, width, row scale, amplitude, phase key), oldest dropped
+_RIPPLE_MAPS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+_RIPPLE_CACHE_SIZE = 48
 
 
 @dataclass
@@ -111,7 +114,6 @@ class ImageEffects:
     sky_horizon: tuple[float, float, float] = (0.82, 0.86, 0.9)
     ripple_px: float = 1.6  # displacement amplitude at the bottom row (px)
     ripples: bool = True
-    _cache: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         h, w = self.cfg.height, self.cfg.width
@@ -135,16 +137,23 @@ class ImageEffects:
 
     def _ripple_maps(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         key = int(round(t * 10)) % 24  # a 2.4 s loop keeps the cache small
-        if key not in self._cache:
-            h, w = self.cfg.height, self.cfg.width
+        h, w = self.cfg.height, self.cfg.width
+        # shared by every camera of the process: an episode's new world reuses the maps
+        # (about 5 ms each to build) instead of rebuilding its 24
+        cache_key = (h, w, self.row_scale.tobytes(), float(self.ripple_px), key)
+        maps = _RIPPLE_MAPS.get(cache_key)
+        if maps is None:
             phase = key / 24 * 2 * np.pi
             yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
             amp = self.ripple_px * self.row_scale[:, None]
             mx = xx + amp * np.sin(0.045 * xx + 0.31 * yy + phase).astype(np.float32)
             my = yy + 0.6 * amp * np.sin(0.027 * xx - 0.23 * yy + 2 * phase).astype(np.float32)
             # fixed-point maps remap several times faster than float ones
-            self._cache[key] = cv2.convertMaps(mx, my, cv2.CV_16SC2)
-        return self._cache[key]
+            maps = cv2.convertMaps(mx, my, cv2.CV_16SC2)
+            if len(_RIPPLE_MAPS) >= _RIPPLE_CACHE_SIZE:
+                _RIPPLE_MAPS.pop(next(iter(_RIPPLE_MAPS)))  # the oldest entry
+            _RIPPLE_MAPS[cache_key] = maps
+        return maps
 
     def apply(self, rgb: np.ndarray, seg: np.ndarray, water_uid: int, t: float) -> np.ndarray:
         """Composite the sky on background pixels and tint/ripple water pixels; returns

@@ -16,7 +16,6 @@ from dataclasses import asdict, dataclass
 
 import cv2
 import numpy as np
-from scipy import ndimage
 
 from paddysim.sensors.camera import Frame, project
 from perception import CLASS_NAMES
@@ -66,9 +65,34 @@ class GroundTruth:
 
 
 def actor_map(seg: np.ndarray, uid_to_actor: np.ndarray) -> np.ndarray:
-    """Segmentation (H, W) of object ids → actor index per pixel (H, W) int32, -1 none."""
-    uid = np.where(seg >= 0, seg & 0xFFFFFF, 0)
-    return uid_to_actor[np.minimum(uid, len(uid_to_actor) - 1)]
+    """Segmentation (H, W) of object ids → actor index per pixel (H, W) int32, -1 none.
+
+    The mask holds ``uid + ((link + 1) << 24)`` per pixel, -1 where nothing was drawn; the
+    low 24 bits are the uid, and -1's (0xFFFFFF), like any uid past the table (seedling
+    tiles made after it), lands on the table's last entry, which is -1."""
+    uid = np.bitwise_and(seg, 0xFFFFFF)
+    np.minimum(uid, len(uid_to_actor) - 1, out=uid)
+    return uid_to_actor[uid]
+
+
+def actor_pixels(amap: np.ndarray, n_actors: int) -> tuple[np.ndarray, list]:
+    """Pixels seen of each actor (n_actors,) and each one's visible box (x1, y1, x2, y2,
+    integer pixel edges: the columns and rows it covers, end exclusive) or None, from an
+    actor map (H, W). Works on the actors' pixels only (a few thousand), not the image."""
+    flat = amap.ravel()
+    where = np.flatnonzero(flat >= 0)  # row-major: rows come sorted
+    labels = flat[where]
+    counts = np.bincount(labels, minlength=n_actors)[:n_actors]
+    rows, cols = np.divmod(where, amap.shape[1])
+    boxes: list = []
+    for i in range(n_actors):
+        if not counts[i]:
+            boxes.append(None)
+            continue
+        mine = labels == i
+        r, c = rows[mine], cols[mine]
+        boxes.append((float(c.min()), float(r[0]), float(c.max() + 1), float(r[-1] + 1)))
+    return counts, boxes
 
 
 def _silhouette(uv: np.ndarray, part: np.ndarray, n_parts: int, width: int, height: int
@@ -102,8 +126,7 @@ def compute(frame: Frame, actors: list, uid_to_actor: np.ndarray) -> list[Ground
     """Ground truth of every actor that projects into ``frame`` (visible or not)."""
     h, w = frame.seg.shape
     amap = actor_map(frame.seg, uid_to_actor)
-    counts = np.bincount(amap.ravel() + 1, minlength=len(actors) + 1)[1:]
-    slices = ndimage.find_objects(amap + 1, max_label=len(actors))
+    counts, boxes = actor_pixels(amap, len(actors))
     cam_pos = frame.world_from_camera[:3, 3]
     out: list[GroundTruth] = []
     for i, actor in enumerate(actors):
@@ -121,11 +144,7 @@ def compute(frame: Frame, actors: list, uid_to_actor: np.ndarray) -> list[Ground
             continue  # entirely outside the image
         total, inside = _silhouette(uv, part, len(actor.body.parts), w, h)
         seen = int(counts[i])
-        visible_box = None
-        if seen and slices[i] is not None:
-            rows, cols = slices[i]
-            visible_box = (float(cols.start), float(rows.start), float(cols.stop),
-                           float(rows.stop))
+        visible_box = boxes[i] if seen else None
         amodal = (float(ax1), float(ay1), float(ax2), float(ay2))
         visibility = min(1.0, seen / total) if total else 0.0
         truncation = 1.0 - inside / total if total else 1.0

@@ -3,6 +3,12 @@
 Rendering goes through the ``eglRenderer`` plugin (hardware OpenGL API; Mesa llvmpipe on
 these machines). Where the plugin cannot load, the session falls back to TinyRenderer and
 warns once.
+
+Loading the plugin (an EGL display and context, the renderer's shaders) takes about 0.2 s,
+paid by every new world: an env builds one per episode. So a closed EGL session is kept,
+emptied with ``resetSimulation``, and the next world of the process takes it (frames of a
+world built on it are byte-identical to those on a fresh one; tested). At most one idle
+session is kept; ``PADDYSIM_REUSE_EGL=0`` (:data:`REUSE_OPT_OUT`) disconnects every one.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ import importlib.util
 import math
 import os
 import sys
+import threading
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -59,6 +66,9 @@ with quiet_native_stdout():
     import pybullet as p
 
 _warned_fallback = False
+REUSE_OPT_OUT = "PADDYSIM_REUSE_EGL"  # "0": disconnect closed EGL sessions
+_IDLE: list[BulletSession] = []  # closed EGL sessions, emptied, for the next world
+_IDLE_LOCK = threading.Lock()
 
 
 @dataclass
@@ -69,10 +79,33 @@ class BulletSession:
     renderer: int
     egl: bool
     shadow_pass: bool = False  # whether the EGL plugin still renders its shadow map
+    closed: bool = False
 
     def close(self) -> None:
+        """End this world's use of the client: an EGL one is emptied and kept for the next
+        world (see the module docstring), any other disconnected. Closing twice is a no-op."""
+        if self.closed:
+            return
+        self.closed = True
         with quiet_native_stdout(), contextlib.suppress(p.error):
+            if self.egl and os.environ.get(REUSE_OPT_OUT, "1") != "0":
+                p.resetSimulation(physicsClientId=self.client)
+                with _IDLE_LOCK:
+                    if not _IDLE:
+                        _IDLE.append(BulletSession(self.client, self.renderer, self.egl,
+                                                   self.shadow_pass))
+                        return
             p.disconnect(self.client)
+
+
+def release_idle() -> None:
+    """Disconnect the kept EGL session, if any (the next world loads the plugin anew)."""
+    with _IDLE_LOCK:
+        idle = list(_IDLE)
+        _IDLE.clear()
+    for session in idle:
+        with quiet_native_stdout(), contextlib.suppress(p.error):
+            p.disconnect(session.client)
 
 
 def egl_plugin_path() -> str | None:
@@ -85,7 +118,16 @@ def egl_plugin_path() -> str | None:
 
 
 def connect(time_step: float, use_egl: bool = True) -> BulletSession:
-    """A DIRECT client with a fixed time step (s) and, where possible, the EGL plugin."""
+    """A DIRECT client with a fixed time step (s) and, where possible, the EGL plugin (an
+    idle emptied EGL session of this process when there is one)."""
+    reused = None
+    if use_egl:
+        with _IDLE_LOCK:
+            reused = _IDLE.pop() if _IDLE else None
+    if reused is not None and p.isConnected(physicsClientId=reused.client):
+        p.setTimeStep(time_step, physicsClientId=reused.client)
+        p.setGravity(0, 0, -9.81, physicsClientId=reused.client)
+        return reused
     with quiet_native_stdout():
         client = p.connect(p.DIRECT)
         p.setTimeStep(time_step, physicsClientId=client)

@@ -75,3 +75,20 @@ def test_ray_backend_rows_equal_serial_ones():
     (serial,) = SerialBackend().run(specs)
     (remote,) = make_backend("ray", workers=1).run(specs)
     _same(serial, remote)
+
+
+def test_longest_expected_drives_are_handed_out_first():
+    from paddysim.hazard.benchmark import expected_drive_s, longest_first
+
+    config = merge({"goal_distance": 20.0})
+    cases = ("crossing_near_fast", "head_on", "crossing_near_slow")
+    specs = [EpisodeSpec(c, str(BENCHMARK_DIR / "v1" / f"{c}.yaml"), "hazard", s,
+                         "ground_truth", "stop_until_clear", config)
+             for c in cases for s in (0, 1)]
+    drives = {s.case: expected_drive_s(s) for s in specs}
+    # 20 m at the scenarios' 0.4, 0.7 and 1.0 m/s
+    assert drives == pytest.approx({"crossing_near_slow": 50.0, "head_on": 28.571,
+                                    "crossing_near_fast": 20.0}, abs=1e-3)
+    assert [s.key for s in longest_first(specs)] == [
+        "crossing_near_slow/seed0", "crossing_near_slow/seed1", "head_on/seed0",
+        "head_on/seed1", "crossing_near_fast/seed0", "crossing_near_fast/seed1"]
