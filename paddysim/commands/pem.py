@@ -57,6 +57,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v.add_argument("--json", dest="json_out", default=None,
                    help="write the JSON here (rewritten after every job); an existing file "
                    "of the same settings is resumed: only the missing jobs run")
+    v.add_argument("--reuse", default=None, metavar="OLD.json",
+                   help="take the ground_truth and tracks jobs of an earlier validation "
+                   "JSON of the same settings with another model (they do not depend on "
+                   "it): a refitted model is validated by its pem jobs alone")
     v.add_argument("--workers", type=positive(int), default=1,
                    help="jobs (policy, scenario, mode) at a time, each in a fresh process "
                    "with one thread per pool (1: all here)")
@@ -188,21 +192,57 @@ def _resumed(json_out: str | None, fingerprint: dict) -> dict:
     if path is None or not path.is_file():
         return {}
     try:
+        old = _validation_json(path, "--json")
+    except InputError as err:
+        raise InputError(f"{err}; use another file") from None
+    if old.get("fingerprint") != fingerprint:
+        raise InputError(f"--json {path}: {_differs(fingerprint, old.get('fingerprint') or {})}"
+                         "; resuming would mix the two. Use another file or the same flags "
+                         "as before.")
+    return dict(old["results"])
+
+
+def _reused(path: str | None, fingerprint: dict) -> dict:
+    """The model-independent jobs (ground truth, real tracks) of the validation JSON at
+    ``path`` (``--reuse``), whose settings must equal ``fingerprint`` in everything but
+    the model's bytes; {} without a path."""
+    from paddysim.pem.validate import MODEL_FREE_MODES
+    from perception.errors import InputError
+
+    if path is None:
+        return {}
+    old = _validation_json(Path(path), "--reuse")
+    theirs = {k: v for k, v in (old.get("fingerprint") or {}).items() if k != "model_sha256"}
+    mine = {k: v for k, v in fingerprint.items() if k != "model_sha256"}
+    if theirs != mine:
+        raise InputError(f"--reuse {path}: {_differs(mine, theirs)}; its ground-truth and "
+                         "real-track jobs would not be those of this validation. Use the "
+                         "same --episodes, --seed and --set as it did.")
+    return {k: v for k, v in old["results"].items() if k.rsplit("|", 1)[-1] in
+            MODEL_FREE_MODES}
+
+
+def _validation_json(path: Path, flag: str) -> dict:
+    """An earlier validation JSON (a ``results`` mapping); InputError naming ``flag``."""
+    from perception.errors import InputError
+
+    try:
         old = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise InputError(f"--json {path}: exists and is not a validation JSON ({err}); "
-                         "use another file") from None
+        raise InputError(f"{flag} {path}: cannot be read as a validation JSON ({err})"
+                         ) from None
     if not isinstance(old, dict) or not isinstance(old.get("results"), dict):
-        raise InputError(f"--json {path}: exists and holds no resumable results (no "
-                         "'results' mapping); use another file")
-    if old.get("fingerprint") != fingerprint:
-        theirs = old.get("fingerprint") or {}
-        differ = sorted(k for k in set(fingerprint) | set(theirs)
-                        if fingerprint.get(k) != theirs.get(k))
-        raise InputError(f"--json {path}: holds a validation of other settings (differs in "
-                         f"{', '.join(differ)}); resuming would mix the two. Use another "
-                         "file or the same flags as before.")
-    return dict(old["results"])
+        raise InputError(f"{flag} {path}: holds no resumable results (no 'results' "
+                         "mapping)")
+    return old
+
+
+def _differs(mine: dict, theirs: dict) -> str:
+    """'holds a validation of other settings (differs in A, B)'."""
+    from paddysim.util.settings import differing_keys
+
+    return ("holds a validation of other settings (differs in "
+            f"{', '.join(differing_keys(mine, theirs))})")
 
 
 def _run_pool(todo: list, args, config: dict, results: dict, publish, bar) -> None:
@@ -283,7 +323,7 @@ def validate_main(args: argparse.Namespace) -> int:
     fingerprint = json.loads(json.dumps(
         {"model_sha256": file_sha256(Path(model)), "episodes": args.episodes,
          "first_seed": args.seed, "config": env_settings}, default=str))
-    results = _resumed(args.json_out, fingerprint)
+    results = {**_reused(args.reuse, fingerprint), **_resumed(args.json_out, fingerprint)}
     report = {"model": model, "episodes": args.episodes,
               "seeds": [args.seed, args.seed + args.episodes - 1], "tolerance": args.tolerance,
               "modes": modes, "policies": names, "scenarios": scenarios,

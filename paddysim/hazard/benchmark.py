@@ -31,6 +31,7 @@ from pathlib import Path
 from paddysim.hazard import benchmark_score as scoring
 from paddysim.hazard.benchmark_cases import Case
 from paddysim.hazard.benchmark_episode import EpisodeSpec
+from paddysim.util.settings import differing_keys
 from perception.errors import InputError
 from perception.fileio import write_json_atomic, write_text_atomic
 from perception.tables import markdown_table
@@ -129,7 +130,7 @@ def _prepare(out: Path, setup: BenchmarkSetup) -> dict:
             raise InputError(f"{config_path}: not a benchmark config ({err}); use another "
                              "--out") from None
         if theirs != mine:
-            differ = sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))
+            differ = differing_keys(mine, theirs)
             raise InputError(f"--out {out}: it holds a benchmark of another configuration "
                              f"(differs in {', '.join(differ)}); resuming would mix the two. "
                              "Use another --out, or the same flags as before.")

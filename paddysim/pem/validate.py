@@ -40,6 +40,7 @@ from paddysim.envs import evaluate
 from perception.tables import markdown_table
 
 MODES = ("ground_truth", "pem", "tracks")
+MODEL_FREE_MODES = ("ground_truth", "tracks")  # their jobs do not read the error model
 SUMMARY_KEYS = ("collision_rate", "finish_rate", "mean_time_to_finish_s", "near_miss_rate",
                 "collisions", "episodes", "contact_while_stopped_rate")
 

@@ -57,3 +57,9 @@ def apply_settings(config: dict, items: Iterable[str], forbidden: Iterable[str] 
         for key in keys:
             check_dotted(schema, config, key, "--set")
     return config
+
+
+def differing_keys(mine: dict, theirs: dict) -> list[str]:
+    """The top-level keys whose values differ between two settings mappings, sorted (a
+    key one of them lacks counts): what a refusal to resume names."""
+    return sorted(k for k in set(mine) | set(theirs) if mine.get(k) != theirs.get(k))

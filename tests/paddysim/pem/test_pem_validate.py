@@ -157,3 +157,38 @@ def test_validate_on_two_workers_equals_one(tmp_path):
     assert cli_main([*args, "--json", str(tmp_path / "two.json"), "--workers", "2"]) == 0
     one, two = (json.loads((tmp_path / f"{n}.json").read_text()) for n in ("one", "two"))
     assert one["results"] == two["results"] and one["rows"] == two["rows"]
+
+
+def test_a_refitted_model_reuses_the_jobs_that_do_not_read_it(tmp_path, monkeypatch,
+                                                              capsys):
+    old, new = tmp_path / "old.json", tmp_path / "new.json"
+    refit = tmp_path / "refit.json"
+    from paddysim.pem.model import DEFAULT_FILE
+
+    model = json.loads(DEFAULT_FILE.read_text())
+    model["fitted_from"]["runs"].append("runs/another")  # other bytes, the same behaviour
+    refit.write_text(json.dumps(model))
+    calls = []
+    real = validate.run_job
+
+    def counting(policy, scenario, mode, *rest, **kw):
+        calls.append(mode)
+        return real(policy, scenario, mode, *rest, **kw)
+
+    monkeypatch.setattr(validate, "run_job", counting)
+    base = ["pem", "validate", "--scenarios", "head_on_approach", "--episodes", "1",
+            "--modes", "ground_truth,pem", "--policies", "always_go", "--quiet"]
+    assert cli_main([*base, "--json", str(old)]) == 0
+    calls.clear()
+    assert cli_main([*base, "--model", str(refit), "--reuse", str(old),
+                     "--json", str(new)]) == 0
+    assert calls == ["pem"]  # the ground-truth job came from old.json
+    first, second = json.loads(old.read_text()), json.loads(new.read_text())
+    key = "always_go|head_on_approach|ground_truth"
+    assert second["results"][key] == first["results"][key]
+    assert second["fingerprint"]["model_sha256"] != first["fingerprint"]["model_sha256"]
+    # a validation of other settings is not reused: exit 2, nothing written
+    capsys.readouterr()
+    assert cli_main([*base[:5], "2", *base[6:], "--reuse", str(old),
+                     "--json", str(tmp_path / "other.json")]) == 2
+    assert "--reuse" in capsys.readouterr().err and not (tmp_path / "other.json").exists()
