@@ -51,6 +51,9 @@ CALIB_IMAGES, CALIB_SEED, CALIB_USED = 200, 41, 64
 REID_IMAGES, REID_SEED = 2400, 21
 REID_HELDOUT_IMAGES, REID_HELDOUT_SEED = 720, 5021
 REID_EPOCHS, REID_LR = "10", "3e-4"
+# the fast encoder: widths 16, 32, 64 behind a stride-2 stem (a sixteenth of the work),
+# trained on the same look-alike crops with the look-alike file as its teacher
+SMALL_WIDTHS, SMALL_EPOCHS, SMALL_LR = "16,32,64", "12", "1e-3"
 IDENTITY_SCENES = ("identity_crew_row,identity_herd,identity_cross_return,"
                    "identity_hidden_by_buffalo,two_farmers_overlap")
 # the perception error model v2: 120-frame closed-loop runs of these scenes with the stack
@@ -76,6 +79,7 @@ SHIPPED: dict[str, tuple[str, str]] = {
     "yolov3-lite.pt": ("lite", "yolov3-lite/best.pt"),
     "yolov3-lite-loss.png": ("lite", "yolov3-lite/loss.png"),
     "encoder.pt": ("encoder-lookalike", "encoder-lookalike/encoder.pt"),
+    "encoder-small.pt": ("encoder-small", "encoder-small/encoder.pt"),
     "yolov3-paddy-lite-int8.onnx": ("int8-43", "yolov3-paddy-lite-43/best-int8.onnx"),
 }
 # The same for the error model's files, which ship in assets/pem/ (beside --out).
@@ -222,6 +226,16 @@ def steps(data: Path) -> dict[str, list[str]]:
                          f"cnn:{old_enc}", "--encoder", f"cnn:{new_enc}", "--encoder",
                          "histogram", "--encoder", "constant", "--json",
                          str(data / "encoder-eval.json")],
+        "encoder-small": [pc, "train-encoder", "--crops", str(data / "reid-train-21" / "crops"),
+                          "--out", str(data / "encoder-small"), "--teacher", new_enc,
+                          "--loss", "both", "--widths", SMALL_WIDTHS, "--stem-stride", "2",
+                          "--sampler", "groups", "--epochs", SMALL_EPOCHS, "--lr", SMALL_LR,
+                          "--threads", "2", "--quiet"],
+        "encoder-small-eval": [pc, "evaluate-encoder", "--crops",
+                               str(data / "reid-heldout-5021" / "crops"), "--encoder",
+                               f"cnn:{new_enc}", "--encoder",
+                               f"cnn:{data / 'encoder-small' / 'encoder.pt'}", "--json",
+                               str(data / "encoder-small-eval.json")],
         **loop,
         **pem,
     }

@@ -51,6 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "(default 5; the detector's ratio spread is over them)")
     bench.add_argument("--quick", action="store_true",
                        help="`bench detector`: few frames per round, no bf16 (a smoke run)")
+    bench.add_argument("--weights", default=None, metavar="FILE",
+                       help="`bench encoder`: an encoder.pt (default: the shipped one)")
     bench.add_argument("--config", default=None,
                        help="detector config for `bench train` (default yolov3-paddy-lite)")
     bench.set_defaults(func=_run_bench)

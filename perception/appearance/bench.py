@@ -10,7 +10,7 @@ so that a load change on the host falls on both; the figure is the median over
 ``rounds × repeats`` calls each. ``split_ms`` breaks torch's call into the crop cut and
 resize, the preprocessing and the network (medians over the same number of calls).
 
-JSON: ``ms_per_frame`` {``torch``, ``onnxruntime``} (ms; onnxruntime null where it is not
+JSON: ``ms_per_frame`` {``torch``, ``onnxruntime``} of the shipped encoder or ``--weights`` (ms; onnxruntime null where it is not
 installed, with a ``note``), ``ratio`` (torch / onnxruntime), ``crops``, ``threads``,
 ``rounds``, ``repeats``, ``goal_le_2ms`` (the faster runtime at or under
 ``GOAL_MS_PER_FRAME``), ``split_ms``, ``cosine_min`` (the two runtimes' least cosine
@@ -132,10 +132,12 @@ def measure(crops: int = DEFAULT_CROPS, rounds: int = DEFAULT_ROUNDS,
 
 
 def main(args: argparse.Namespace) -> int:
-    """``perception bench encoder [--crops N] [--rounds R] [--repeats K] [--json OUT]``."""
+    """``perception bench encoder [--crops N] [--rounds R] [--repeats K] [--weights FILE]
+    [--json OUT]``."""
     result = measure(crops=DEFAULT_CROPS if args.crops is None else args.crops,
                      rounds=DEFAULT_ROUNDS if args.rounds is None else args.rounds,
-                     repeats=DEFAULT_REPEATS if args.repeats is None else args.repeats)
+                     repeats=DEFAULT_REPEATS if args.repeats is None else args.repeats,
+                     weights=getattr(args, "weights", None))
     text = json.dumps(result, indent=2)
     print(text)
     if args.json_out:

@@ -29,6 +29,15 @@ DEFAULT_CONFIG: dict[str, Any] = {
 }
 
 
+def stem_stride(config: dict[str, Any]) -> int:
+    """The optional ``stem_stride`` of an encoder config (1 where absent: files written
+    before it existed); InputError unless 1 or 2."""
+    value = config.get("stem_stride", 1)
+    if value not in (1, 2) or isinstance(value, bool):
+        raise InputError(f"encoder config field 'stem_stride' must be 1 or 2, got {value!r}.")
+    return int(value)
+
+
 def _block(cin: int, cout: int, stride: int) -> nn.Sequential:
     return nn.Sequential(
         nn.Conv2d(cin, cout, 3, stride, 1, bias=False),
@@ -44,11 +53,13 @@ class EncoderNet(nn.Module):
     """Conv stem, three stride-2 stages, global average pooling, linear 128-D head.
 
     Input ``(B, 3, H, W)`` float normalised RGB; output ``(B, dim)`` L2-normalised.
+    ``stem_stride`` 2 halves the stem's output (a quarter of the network's work at the
+    widths ``[16, 32, 64]``-class sizes a fast encoder uses); 1 is the reference layout.
     """
 
-    def __init__(self, widths: list[int], dim: int) -> None:
+    def __init__(self, widths: list[int], dim: int, stem_stride: int = 1) -> None:
         super().__init__()
-        layers: list[nn.Module] = [_block(3, widths[0], 1)]
+        layers: list[nn.Module] = [_block(3, widths[0], stem_stride)]
         for cin, cout in zip(widths[:-1], widths[1:], strict=True):
             layers.append(_block(cin, cout, 2))
         layers.append(_block(widths[-1], widths[-1], 2))
@@ -81,7 +92,7 @@ class AppearanceEncoder:
         """An untrained encoder (deterministic initialisation from ``seed``)."""
         cfg = {**DEFAULT_CONFIG, **(config or {})}
         torch.manual_seed(seed)
-        return cls(EncoderNet(list(cfg["widths"]), int(cfg["dim"])), cfg)
+        return cls(EncoderNet(list(cfg["widths"]), int(cfg["dim"]), stem_stride(cfg)), cfg)
 
     @property
     def dim(self) -> int:
@@ -155,7 +166,7 @@ class AppearanceEncoder:
         if not isinstance(config, dict) or any(k not in config for k in DEFAULT_CONFIG):
             raise InputError(f"{path}: field 'config' is missing keys of {sorted(DEFAULT_CONFIG)}.")
         try:
-            net = EncoderNet(list(config["widths"]), int(config["dim"]))
+            net = EncoderNet(list(config["widths"]), int(config["dim"]), stem_stride(config))
             net.load_state_dict(payload.get("state_dict"), strict=True)
         except Exception as err:  # noqa: BLE001
             raise InputError(

@@ -1,7 +1,10 @@
 """Training the appearance encoder on identity-labelled crops (one folder per identity).
 
 Loss: cosine softmax (Wojke & Bewley 2018, the reference authors' choice), batch-hard
-triplet (Hermans et al. 2017), or both summed. Batches are random crops, or
+triplet (Hermans et al. 2017), or both summed. With a ``teacher`` (an encoder.pt) a
+distillation term, 1 − cos(student, teacher) on the same jittered crops, is added (or is
+the whole loss: ``loss="distill"``), so that a smaller network (``widths``,
+``stem_stride``) learns the teacher's descriptors. Batches are random crops, or
 (``sampler="groups"``) P×K batches built scene by scene: every identity of a scene (a
 folder ``<scene>-<actor>``, as ``paddysim dataset --crops`` names them) with K crops each,
 so that the hardest negative a triplet sees is a look-alike from the same scene. Some
@@ -28,6 +31,7 @@ from perception.errors import InputError
 from perception.fileio import write_text_atomic as atomic_write_text
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp"}
+LOSSES = ("cosine-softmax", "triplet", "both", "distill")
 
 
 @dataclass
@@ -46,6 +50,10 @@ class TrainConfig:
     seed: int = 0
     input_hw: tuple[int, int] = (128, 64)
     threads: int | None = None
+    teacher: str | None = None  # an encoder.pt whose descriptors the student learns
+    distill_weight: float = 1.0
+    widths: tuple[int, ...] | None = None  # a new network's stage widths (None: default)
+    stem_stride: int = 1  # a new network's stem stride (1 or 2)
 
 
 @dataclass
@@ -191,8 +199,10 @@ def train(
     """Train on the non-held-out identities; returns the encoder and metrics (losses per
     epoch, ``rank1_held_out``, and with ``groups``/``frames`` the scene-gallery scores
     ``reid_held_out``). ``steps`` caps the optimiser steps (tests)."""
-    if config.loss not in ("cosine-softmax", "triplet", "both"):
-        raise InputError(f"loss must be 'cosine-softmax', 'triplet' or 'both', got {config.loss!r}.")
+    if config.loss not in LOSSES:
+        raise InputError(f"loss must be one of {', '.join(LOSSES)}, got {config.loss!r}.")
+    if config.loss == "distill" and not config.teacher:
+        raise InputError("loss 'distill' needs a teacher encoder (--teacher FILE).")
     if config.sampler not in ("random", "groups"):
         raise InputError(f"sampler must be 'random' or 'groups', got {config.sampler!r}.")
     if config.threads is not None:
@@ -220,10 +230,14 @@ def train(
             raise InputError(f"{config.init}: its crops are {enc.config['input_hw']} px, the "
                              f"training's {list(config.input_hw)}.")
     else:
-        enc = AppearanceEncoder.new({"input_hw": list(config.input_hw)}, seed=config.seed)
+        arch: dict = {"input_hw": list(config.input_hw), "stem_stride": int(config.stem_stride)}
+        if config.widths:
+            arch["widths"] = [int(w) for w in config.widths]
+        enc = AppearanceEncoder.new(arch, seed=config.seed)
+    teacher = _teacher(config, enc)
     head = CosineSoftmax(enc.dim, len(remap))
     params = list(enc.net.parameters()) + (
-        list(head.parameters()) if config.loss != "triplet" else []
+        list(head.parameters()) if config.loss in ("cosine-softmax", "both") else []
     )
     opt = torch.optim.Adam(params, lr=config.lr)
     gen = torch.Generator().manual_seed(config.seed)
@@ -248,6 +262,10 @@ def train(
                 loss = loss + _batch_hard_triplet(f, y, config.margin)
             if config.loss in ("cosine-softmax", "both"):
                 loss = loss + nn.functional.cross_entropy(head(f), y)
+            if teacher is not None:
+                with torch.no_grad():
+                    target = teacher.net(x)
+                loss = loss + config.distill_weight * (1.0 - (f * target).sum(dim=1)).mean()
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -277,6 +295,21 @@ def train(
             metrics["reid_held_out"] = reid_scores(feats, hy, groups[~train_mask],
                                                    np.asarray(frames)[~train_mask])
     return enc, metrics
+
+
+def _teacher(config: TrainConfig, student: AppearanceEncoder) -> AppearanceEncoder | None:
+    """The teacher encoder of ``config`` (None without one), checked against the
+    student: the same crop size and descriptor length."""
+    if not config.teacher:
+        return None
+    teacher = AppearanceEncoder.from_weights(config.teacher)
+    if tuple(teacher.config["input_hw"]) != tuple(student.config["input_hw"]) or \
+            teacher.dim != student.dim:
+        raise InputError(f"{config.teacher}: the teacher's crops {teacher.config['input_hw']} "
+                         f"px and {teacher.dim}-D descriptors must equal the student's "
+                         f"{student.config['input_hw']} px and {student.dim}-D.")
+    teacher.net.eval()
+    return teacher
 
 
 def embed_all(enc: AppearanceEncoder, images: np.ndarray, batch: int = 256) -> np.ndarray:

@@ -74,13 +74,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.add_argument("--epochs", type=int, default=20)
     t.add_argument("--batch-size", type=int, default=64)
     t.add_argument("--lr", type=float, default=1e-3)
-    t.add_argument("--loss", choices=["cosine-softmax", "triplet", "both"],
-                   default="cosine-softmax", help="both = cosine softmax + batch-hard triplet")
+    t.add_argument("--loss", choices=["cosine-softmax", "triplet", "both", "distill"],
+                   default="cosine-softmax", help="both = cosine softmax + batch-hard "
+                   "triplet; distill = only the --teacher term")
     t.add_argument("--sampler", choices=["random", "groups"], default="random",
                    help="groups: P x K batches of whole scenes, so that look-alikes of one "
                         "scene are each other's negatives (hard-negative mining)")
     t.add_argument("--crops-per-identity", type=int, default=4, help="K of --sampler groups")
     t.add_argument("--init", default=None, metavar="FILE", help="start from this encoder.pt")
+    t.add_argument("--teacher", default=None, metavar="FILE",
+                   help="an encoder.pt whose descriptors the new network also learns "
+                   "(1 - cosine on the same crops, added to --loss)")
+    t.add_argument("--distill-weight", type=float, default=1.0,
+                   help="weight of the --teacher term (1)")
+    t.add_argument("--widths", default=None, metavar="A,B,C",
+                   help="stage widths of a new network (default 32,64,128)")
+    t.add_argument("--stem-stride", type=int, default=1, choices=[1, 2],
+                   help="stride of a new network's stem (2: a quarter of the work)")
     t.add_argument("--held-out", type=float, default=0.2, help="fraction of identities held out")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--threads", type=int, default=None, help="torch threads")
@@ -137,12 +147,25 @@ def _train_encoder(args: argparse.Namespace) -> int:
     from perception.appearance.encoder_train import TrainConfig, train_to_folder
 
     names = ("epochs", "batch_size", "lr", "loss", "held_out", "seed", "threads", "sampler",
-             "crops_per_identity", "init")
+             "crops_per_identity", "init", "teacher", "distill_weight", "stem_stride")
+    if args.teacher is not None and not Path(args.teacher).is_file():
+        raise InputError(f"--teacher {args.teacher}: no such encoder weights file.")
+    widths = None
+    if args.widths is not None:
+        try:
+            widths = tuple(int(w) for w in args.widths.split(","))
+        except ValueError:
+            widths = ()
+        if len(widths) < 2 or min(widths) < 1:
+            raise InputError(f"--widths {args.widths!r}: expected two or more positive "
+                             "integers such as 16,32,64.")
+        if args.init is not None:
+            raise InputError("--widths makes a new network; --init continues one: give one.")
     if args.crops_per_identity < 2:
         raise InputError(f"--crops-per-identity must be 2 or more, got {args.crops_per_identity}.")
     if args.init is not None and not Path(args.init).is_file():
         raise InputError(f"--init {args.init}: no such encoder weights file.")
-    config = TrainConfig(**{name: getattr(args, name) for name in names})
+    config = TrainConfig(**{name: getattr(args, name) for name in names}, widths=widths)
     metrics = train_to_folder(args.crops, args.out, config, quiet=args.quiet)
     if not args.quiet:
         print(

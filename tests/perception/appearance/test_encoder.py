@@ -157,3 +157,31 @@ def test_evaluate_encoder_cli(tmp_path: Path, capsys) -> None:
     assert main(["evaluate-encoder", "--crops", str(tmp_path / "crops")]) == 2
     assert "boxes.txt, line 1" in capsys.readouterr().err
     assert main(["evaluate-encoder", "--crops", str(tmp_path / "nope")]) == 2
+
+
+def test_a_small_student_learns_its_teachers_descriptors(tmp_path: Path) -> None:
+    torch.set_num_threads(1)
+    x, y = _crops()
+    teacher, _ = train(x, y, TrainConfig(epochs=6, batch_size=24, lr=3e-3, input_hw=HW,
+                                         held_out=0.0))
+    teacher.save(tmp_path / "teacher.pt")
+    cfg = TrainConfig(epochs=30, batch_size=24, lr=3e-3, loss="distill", input_hw=HW,
+                      held_out=0.0, teacher=str(tmp_path / "teacher.pt"), widths=(8, 16, 32),
+                      stem_stride=2)
+    untrained, _ = train(x, y, cfg, steps=1)
+    student, metrics = train(x, y, cfg)
+    losses = metrics["loss_per_epoch"]  # 1 - cosine to the teacher, per epoch
+    assert losses[-1] < 0.5 * losses[0], losses
+    target = teacher.embed(x)
+    before = np.median(np.sum(untrained.embed(x) * target, axis=1))
+    after = np.median(np.sum(student.embed(x) * target, axis=1))
+    assert after > 0.6 and after > before + 0.3, (before, after)
+    # the architecture travels with the weights; a file without stem_stride reads as 1
+    student.save(tmp_path / "student.pt")
+    again = AppearanceEncoder.from_weights(tmp_path / "student.pt")
+    assert again.config["stem_stride"] == 2 and again.config["widths"] == [8, 16, 32]
+    np.testing.assert_array_equal(again.embed(x[:3]), student.embed(x[:3]))
+    assert "stem_stride" not in AppearanceEncoder.from_weights(
+        Path(__file__).parents[3] / "assets" / "models" / "encoder.pt").config
+    with pytest.raises(InputError, match="teacher"):
+        train(x, y, TrainConfig(epochs=1, loss="distill", input_hw=HW))
