@@ -9,6 +9,8 @@ paid by every new world: an env builds one per episode. So a closed EGL session 
 emptied with ``resetSimulation``, and the next world of the process takes it (frames of a
 world built on it are byte-identical to those on a fresh one; tested). At most one idle
 session is kept; ``PADDYSIM_REUSE_EGL=0`` (:data:`REUSE_OPT_OUT`) disconnects every one.
+A session whose plugin still draws its shadow-map pass is never kept: that pass crashed
+the renderer on an emptied session.
 """
 
 from __future__ import annotations
@@ -88,7 +90,8 @@ class BulletSession:
             return
         self.closed = True
         with quiet_native_stdout(), contextlib.suppress(p.error):
-            if self.egl and os.environ.get(REUSE_OPT_OUT, "1") != "0":
+            if self.egl and not self.shadow_pass and \
+                    os.environ.get(REUSE_OPT_OUT, "1") != "0":
                 p.resetSimulation(physicsClientId=self.client)
                 with _IDLE_LOCK:
                     if not _IDLE:

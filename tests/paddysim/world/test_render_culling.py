@@ -63,8 +63,13 @@ def test_collision_queries_see_parked_parts_in_place(make_scenario):
         assert world.min_distances()[0] == pytest.approx(0.0, abs=1e-6)
 
 
-def test_shadow_pass_is_off_and_showed_nothing(make_scenario):
+def test_shadow_pass_is_off_and_showed_nothing(make_scenario, monkeypatch):
+    from paddysim.world import bullet
+
     loader = pkgutil.get_loader("eglRenderer")
+    # the pass switched on needs a fresh session, and the session it drew on is not kept
+    monkeypatch.setenv(bullet.REUSE_OPT_OUT, "0")
+    bullet.release_idle()
     with World(make_scenario({**DRIVING, "actors": [farmer(6.0, 0.3)]})) as world:
         if not world.session.egl:
             pytest.skip("the EGL plugin does not load here")
