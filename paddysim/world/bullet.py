@@ -5,12 +5,15 @@ these machines). Where the plugin cannot load, the session falls back to TinyRen
 warns once.
 
 Loading the plugin (an EGL display and context, the renderer's shaders) takes about 0.2 s,
-paid by every new world: an env builds one per episode. So a closed EGL session is kept,
-emptied with ``resetSimulation``, and the next world of the process takes it (frames of a
-world built on it are byte-identical to those on a fresh one; tested). At most one idle
-session is kept; ``PADDYSIM_REUSE_EGL=0`` (:data:`REUSE_OPT_OUT`) disconnects every one.
-A session whose plugin still draws its shadow-map pass is never kept: that pass crashed
-the renderer on an emptied session.
+paid by every new world: an env builds one per episode. With ``PADDYSIM_REUSE_EGL=1``
+(:data:`REUSE_ENV`; the benchmark's worker processes set it) a closed EGL session is
+kept, emptied with ``resetSimulation``, and the next world of the process takes it: frames
+of a world built on it are byte-identical to those on a fresh one (tested), and the 110
+episodes of the benchmark's v1 gave the rows of fresh sessions. It is off by default: in
+the full test suite's sequence of worlds (one process, many kinds of use) a kept session
+once drew dataset frames without their bodies, a case not yet understood. At most one
+idle session is kept, and never one whose plugin draws its shadow-map pass (switched on
+over an emptied session, that pass crashed the renderer).
 """
 
 from __future__ import annotations
@@ -68,7 +71,7 @@ with quiet_native_stdout():
     import pybullet as p
 
 _warned_fallback = False
-REUSE_OPT_OUT = "PADDYSIM_REUSE_EGL"  # "0": disconnect closed EGL sessions
+REUSE_ENV = "PADDYSIM_REUSE_EGL"  # "1": keep a closed EGL session for the next world
 _IDLE: list[BulletSession] = []  # closed EGL sessions, emptied, for the next world
 _IDLE_LOCK = threading.Lock()
 
@@ -91,7 +94,7 @@ class BulletSession:
         self.closed = True
         with quiet_native_stdout(), contextlib.suppress(p.error):
             if self.egl and not self.shadow_pass and \
-                    os.environ.get(REUSE_OPT_OUT, "1") != "0":
+                    os.environ.get(REUSE_ENV, "0") == "1":
                 p.resetSimulation(physicsClientId=self.client)
                 with _IDLE_LOCK:
                     if not _IDLE:
@@ -124,7 +127,7 @@ def connect(time_step: float, use_egl: bool = True) -> BulletSession:
     """A DIRECT client with a fixed time step (s) and, where possible, the EGL plugin (an
     idle emptied EGL session of this process when there is one)."""
     reused = None
-    if use_egl:
+    if use_egl and os.environ.get(REUSE_ENV, "0") == "1":
         with _IDLE_LOCK:
             reused = _IDLE.pop() if _IDLE else None
     if reused is not None and p.isConnected(physicsClientId=reused.client):

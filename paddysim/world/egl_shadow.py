@@ -118,10 +118,9 @@ def _writable(address: int) -> bool:
 def set_shadow_pass(plugin_path: str, enabled: bool) -> bool:
     """Set the loaded plugin's ``useShadowMap`` flag; True when it now reads ``enabled``.
     Writes nothing (returns False) when ``PADDYSIM_EGL_SHADOW_PASS=1`` or any check fails.
-    Switching the pass on in a running process needs fresh sessions
-    (``PADDYSIM_REUSE_EGL=0``, see :mod:`paddysim.world.bullet`): on a kept, emptied
-    session that pass crashed the renderer, and a session it drew on renders wrongly
-    when kept."""
+    Switching the pass on in a running process needs fresh sessions (the default; not
+    ``PADDYSIM_REUSE_EGL=1``, see :mod:`paddysim.world.bullet`): on a kept, emptied
+    session that pass crashed the renderer."""
     if os.environ.get(OPT_OUT, "").strip() == "1":
         return False
     try:

@@ -68,7 +68,7 @@ def test_shadow_pass_is_off_and_showed_nothing(make_scenario, monkeypatch):
 
     loader = pkgutil.get_loader("eglRenderer")
     # the pass switched on needs a fresh session, and the session it drew on is not kept
-    monkeypatch.setenv(bullet.REUSE_OPT_OUT, "0")
+    monkeypatch.setenv(bullet.REUSE_ENV, "0")
     bullet.release_idle()
     with World(make_scenario({**DRIVING, "actors": [farmer(6.0, 0.3)]})) as world:
         if not world.session.egl:

@@ -15,6 +15,13 @@ SCENE = {"transplanter": {"speed": 0.7, "start_pass": 6, "start_along": 10.0},
 OTHER = {"actors": [{"kind": "farmer", "start": [4.0, -1.0], "heading": 0, "height": 1.5}]}
 
 
+@pytest.fixture(autouse=True)
+def _no_session_left():
+    """Each test ends with no kept session, so later tests get fresh ones."""
+    yield
+    bullet.release_idle()
+
+
 def _frames(scenario, n: int = 6) -> tuple[list[str], int]:
     with World(scenario) as world:
         if not world.session.egl:
@@ -30,11 +37,11 @@ def _frames(scenario, n: int = 6) -> tuple[list[str], int]:
 
 def test_a_kept_session_renders_what_a_fresh_one_does(make_scenario, monkeypatch):
     scene, other = make_scenario(SCENE), make_scenario(OTHER)
-    monkeypatch.setenv(bullet.REUSE_OPT_OUT, "0")
+    monkeypatch.delenv(bullet.REUSE_ENV, raising=False)
     bullet.release_idle()
     fresh, _ = _frames(scene)
-    assert not bullet._IDLE  # opted out: disconnected
-    monkeypatch.delenv(bullet.REUSE_OPT_OUT)
+    assert not bullet._IDLE  # off by default: disconnected
+    monkeypatch.setenv(bullet.REUSE_ENV, "1")
     _, client = _frames(other)  # a different scene first, whose session is kept
     assert [s.client for s in bullet._IDLE] == [client]
     again, reused_client = _frames(scene)
@@ -42,7 +49,8 @@ def test_a_kept_session_renders_what_a_fresh_one_does(make_scenario, monkeypatch
     assert again == fresh
 
 
-def test_closing_twice_keeps_one_session_once():
+def test_closing_twice_keeps_one_session_once(monkeypatch):
+    monkeypatch.setenv(bullet.REUSE_ENV, "1")
     bullet.release_idle()
     session = bullet.connect(0.1)
     if not session.egl:
