@@ -93,7 +93,8 @@ class ProcessBackend:
                     return
                 try:
                     if worker is not None and worker.episodes >= self.episodes_per_process:
-                        worker = self._retire(worker)
+                        self._retire(worker)
+                        worker = None
                     if worker is None:
                         worker = _Worker(self.worker_module)
                         with self._lock:
@@ -101,19 +102,21 @@ class ProcessBackend:
                     row = worker.episode(spec)
                     if row is None:  # the process died: its episode is a failed row
                         row = failed_row(spec, worker.death(), worker.last_wall_s)
-                        worker = self._retire(worker)
+                        self._retire(worker)
+                        worker = None
                 except Exception as err:  # noqa: BLE001 - recorded, the slot goes on
                     row = failed_row(spec, f"benchmark backend: {err!r}")
                     if worker is not None:
                         _kill(worker.proc)
-                        worker = self._retire(worker)
+                        self._retire(worker)
+                        worker = None
                 rows.put(row)
         finally:
             if worker is not None:
                 self._retire(worker)
 
     def _retire(self, worker: _Worker) -> None:
-        """End ``worker``'s process and forget it; None (the slot's next worker)."""
+        """End ``worker``'s process and forget it."""
         worker.close()
         with self._lock:
             self._procs.discard(worker.proc)

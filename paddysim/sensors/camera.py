@@ -21,7 +21,8 @@ import cv2
 import numpy as np
 
 from paddysim.scenario.schema import CAMERA
-from paddysim.sensors.conditions import ConditionEffects, Conditions, ShadowCaster
+from paddysim.sensors.condition_effects import ConditionEffects, ShadowCaster
+from paddysim.sensors.conditions import Conditions
 from paddysim.world.bullet import p, quiet_native_stdout
 from paddysim.world.frustum import Frustum
 
@@ -134,15 +135,17 @@ class ImageEffects:
         self.water_add = np.ascontiguousarray(
             np.broadcast_to(add[:, None, :], (h, w, 3)).astype(np.uint8))
         self.row_scale = np.clip((rows - K[1, 2] + 40) / (h / 2), 0, 1).astype(np.float32)
+        # what the ripple maps depend on besides the phase: their cache key, made once
+        self._maps_key = (h, w, self.row_scale.tobytes(), float(self.ripple_px))
 
     def _ripple_maps(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         key = int(round(t * 10)) % 24  # a 2.4 s loop keeps the cache small
-        h, w = self.cfg.height, self.cfg.width
         # shared by every camera of the process: an episode's new world reuses the maps
         # (about 5 ms each to build) instead of rebuilding its 24
-        cache_key = (h, w, self.row_scale.tobytes(), float(self.ripple_px), key)
+        cache_key = (*self._maps_key, key)
         maps = _RIPPLE_MAPS.get(cache_key)
         if maps is None:
+            h, w = self.cfg.height, self.cfg.width
             phase = key / 24 * 2 * np.pi
             yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
             amp = self.ripple_px * self.row_scale[:, None]

@@ -10,9 +10,10 @@ so that a load change on the host falls on both; the figure is the median over
 ``rounds × repeats`` calls each. ``split_ms`` breaks torch's call into the crop cut and
 resize, the preprocessing and the network (medians over the same number of calls).
 
-JSON: ``ms_per_frame`` {``torch``, ``onnxruntime``} of the shipped encoder or ``--weights`` (ms; onnxruntime null where it is not
-installed, with a ``note``), ``ratio`` (torch / onnxruntime), ``crops``, ``threads``,
-``rounds``, ``repeats``, ``goal_le_2ms`` (the faster runtime at or under
+JSON: ``ms_per_frame`` {``torch``, ``onnxruntime``} of the shipped encoder or
+``--weights`` (ms; onnxruntime null where it is not installed, with a ``note``),
+``ratio`` (torch / onnxruntime), ``crops``, ``threads``, ``rounds``, ``repeats``,
+``goal_le_2ms`` (the faster runtime at or under
 ``GOAL_MS_PER_FRAME``), ``split_ms``, ``cosine_min`` (the two runtimes' least cosine
 similarity on the frame's crops), ``host`` (CPU count and model).
 """

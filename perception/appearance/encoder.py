@@ -29,7 +29,7 @@ DEFAULT_CONFIG: dict[str, Any] = {
 }
 
 
-def stem_stride(config: dict[str, Any]) -> int:
+def _stem_stride(config: dict[str, Any]) -> int:
     """The optional ``stem_stride`` of an encoder config (1 where absent: files written
     before it existed); InputError unless 1 or 2."""
     value = config.get("stem_stride", 1)
@@ -92,7 +92,7 @@ class AppearanceEncoder:
         """An untrained encoder (deterministic initialisation from ``seed``)."""
         cfg = {**DEFAULT_CONFIG, **(config or {})}
         torch.manual_seed(seed)
-        return cls(EncoderNet(list(cfg["widths"]), int(cfg["dim"]), stem_stride(cfg)), cfg)
+        return cls(EncoderNet(list(cfg["widths"]), int(cfg["dim"]), _stem_stride(cfg)), cfg)
 
     @property
     def dim(self) -> int:
@@ -165,8 +165,9 @@ class AppearanceEncoder:
         config = payload.get("config")
         if not isinstance(config, dict) or any(k not in config for k in DEFAULT_CONFIG):
             raise InputError(f"{path}: field 'config' is missing keys of {sorted(DEFAULT_CONFIG)}.")
+        stride = _stem_stride(config)
         try:
-            net = EncoderNet(list(config["widths"]), int(config["dim"]), stem_stride(config))
+            net = EncoderNet(list(config["widths"]), int(config["dim"]), stride)
             net.load_state_dict(payload.get("state_dict"), strict=True)
         except Exception as err:  # noqa: BLE001
             raise InputError(

@@ -308,8 +308,7 @@ def _teacher(config: TrainConfig, student: AppearanceEncoder) -> AppearanceEncod
         raise InputError(f"{config.teacher}: the teacher's crops {teacher.config['input_hw']} "
                          f"px and {teacher.dim}-D descriptors must equal the student's "
                          f"{student.config['input_hw']} px and {student.dim}-D.")
-    teacher.net.eval()
-    return teacher
+    return teacher  # in eval mode, as every loaded encoder
 
 
 def embed_all(enc: AppearanceEncoder, images: np.ndarray, batch: int = 256) -> np.ndarray:

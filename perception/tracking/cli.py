@@ -159,8 +159,9 @@ def _train_encoder(args: argparse.Namespace) -> int:
         if len(widths) < 2 or min(widths) < 1:
             raise InputError(f"--widths {args.widths!r}: expected two or more positive "
                              "integers such as 16,32,64.")
-        if args.init is not None:
-            raise InputError("--widths makes a new network; --init continues one: give one.")
+    if args.init is not None and (widths is not None or args.stem_stride != 1):
+        raise InputError("--widths and --stem-stride shape a new network; --init continues "
+                         "the one in its file: give one or the other.")
     if args.crops_per_identity < 2:
         raise InputError(f"--crops-per-identity must be 2 or more, got {args.crops_per_identity}.")
     if args.init is not None and not Path(args.init).is_file():

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from paddysim.scenario.schema import CONDITIONS
+from paddysim.sensors import condition_effects as fx
 from paddysim.sensors import conditions as cond
 from paddysim.sensors.camera import CameraConfig, depth_metres
 from paddysim.world.world import World
@@ -54,7 +55,7 @@ def test_sun_angles_are_taken_from_the_machines_start_heading():
 # ------------------------------------------------------------------ pure image maths
 def test_a_point_casts_its_shadow_along_the_sun():
     sun = np.array([0.0, 0.6, 0.8])
-    out = cond.shadow_points(np.array([[1.0, 2.0, 3.0], [5.0, 5.0, -0.2]]), sun)
+    out = fx.shadow_points(np.array([[1.0, 2.0, 3.0], [5.0, 5.0, -0.2]]), sun)
     np.testing.assert_allclose(out, [[1.0, 2.0 - 3.0 / 0.8 * 0.6, 0.0], [5.0, 5.0, 0.0]])
 
 
@@ -72,7 +73,7 @@ def test_a_poles_shadow_fills_the_pixels_the_projection_gives():
     # a 0.46 m square pole, 2 m tall, at the origin; the sun 45 deg up in the +x direction
     corners = np.array([[x, y, z] for x in (-0.23, 0.23) for y in (-0.23, 0.23) for z in (0, 2)])
     sun = np.array([1.0, 0.0, 1.0]) / math.sqrt(2)
-    mask = cond.shadow_mask(corners, np.zeros(8, int), sun, K, pose, (100, 100))
+    mask = fx.shadow_mask(corners, np.zeros(8, int), sun, K, pose, (100, 100))
     # on the ground x in [-2.23, 0.23], y in [-0.23, 0.23]: u = 50 + 10 x in [27.7, 52.3],
     # v = 50 - 10 y in [47.7, 52.3]: the pixel centres inside are columns 28..51, rows
     # 48..51; OpenCV's fill also takes the pixels its outline touches (half a pixel more)
@@ -90,23 +91,23 @@ def test_a_shadow_reaching_behind_the_camera_is_clipped_not_wrapped():
     # a pole 3 m ahead; a sun ahead and low throws its shadow back past the camera
     corners = np.array([[x, y, z] for x in (2.9, 3.1) for y in (-0.1, 0.1) for z in (0, 2)])
     sun = np.array([1.0, 0.0, 0.2]) / math.hypot(1.0, 0.2)
-    mask = cond.shadow_mask(corners, np.zeros(8, int), sun, K, pose, (100, 100))
+    mask = fx.shadow_mask(corners, np.zeros(8, int), sun, K, pose, (100, 100))
     rows, cols = np.nonzero(mask)
     assert len(rows) and rows.min() > 50  # below the horizon only, from the pole down
     assert cols.min() >= 45 and cols.max() <= 54  # a narrow band, no wrapped triangle
 
 
 def test_tone_and_saturation_by_hand():
-    lut = cond.tone_lut(gain=2.0, contrast=1.0, gamma=1.0)
+    lut = fx.tone_lut(gain=2.0, contrast=1.0, gamma=1.0)
     assert lut[0] == 0 and lut[64] == 128 and lut[200] == 255
-    lut = cond.tone_lut(gain=1.0, contrast=0.5, gamma=1.0)
+    lut = fx.tone_lut(gain=1.0, contrast=0.5, gamma=1.0)
     assert lut[0] == 64 and lut[255] == 191  # 0.25 and 0.75 of full scale
-    grey = cond.saturation_matrix(0.0) @ np.array([255.0, 0.0, 0.0])
+    grey = fx.saturation_matrix(0.0) @ np.array([255.0, 0.0, 0.0])
     np.testing.assert_allclose(grey, [0.299 * 255] * 3, rtol=1e-6)
 
 
-def _effects(c: cond.Conditions, cfg: CameraConfig) -> cond.ConditionEffects:
-    return cond.ConditionEffects(c, cfg.intrinsics(), cfg.width, cfg.height, depth_metres)
+def _effects(c: cond.Conditions, cfg: CameraConfig) -> fx.ConditionEffects:
+    return fx.ConditionEffects(c, cfg.intrinsics(), cfg.width, cfg.height, depth_metres)
 
 
 def _camera_pose(cfg: CameraConfig) -> np.ndarray:
