@@ -97,7 +97,7 @@ def write_encoder_card(data: Path, out: Path, log: dict) -> bool:
                         *(f"- `{c}`" for c in cmds), "", *rows, ""]
     sections = {
         "What it is": [
-            "The deep SORT appearance descriptor: a 128-D descriptor of a 128 × 64 crop "
+            "The deep SORT appearance descriptor at full width, the teacher of the shipped `encoder-small.pt` and opt-in (`--set encoder.weights=assets/models/encoder.pt`): a 128-D descriptor of a 128 × 64 crop "
             "(`perception/appearance/encoder.py`), trained to tell look-alikes apart: actors "
             "of one scene in one outfit or coat, told apart only by height, build, sleeves, "
             "rolled trousers, socks and horns.",
@@ -130,5 +130,5 @@ def write_encoder_card(data: Path, out: Path, log: dict) -> bool:
         ],
     }
     (out / "encoder.md").write_text(
-        card_text("Model card: `encoder.pt` (deep SORT appearance descriptor)", sections))
+        card_text("Model card: `encoder.pt` (deep SORT appearance descriptor, opt-in)", sections))
     return True

@@ -45,7 +45,7 @@ POOL43_IMAGES, POOL43_SEEDS = 4800, (12, 13)
 SIZE43, EPOCHS43, STEPS43, LR43 = "512x384", 6, 560, "5e-4"
 HELDOUT4_SEED = 5002
 # int8: static quantization of the shipped weights, calibrated on frames of unseen scenes
-CALIB_IMAGES, CALIB_SEED, CALIB_USED = 200, 41, 64
+CALIB_IMAGES, CALIB_SEED, CALIB_USED = 200, 41, 200
 # the look-alike appearance encoder: fine-tuned from the `encoder` step's file on crops of
 # look-alike scenes, scored on look-alike scenes of an unseen seed and in the closed loop
 REID_IMAGES, REID_SEED = 2400, 21

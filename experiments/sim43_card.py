@@ -77,10 +77,12 @@ def _int8(data: Path, log: dict) -> list[str]:
         return []
     made = log.get("int8-43", {}).get("command", "make models (step int8-43)")
     calib = log.get("calib-41", {}).get("command", "make models (step calib-41)")
-    return ["**int8** (`yolov3-paddy-lite-int8.onnx`, `--set detector.precision=int8`): the "
-            "network in int8 under onnxruntime, static quantization (per-channel weights, "
-            "per-tensor activations from min/max over 64 calibration frames of unseen "
-            "scenes), the stem convolution and the two output convolutions kept float. "
+    return ["**int8** (`yolov3-paddy-lite-int8.onnx`; the default precision where onnxruntime "
+            "runs the network, `detector.precision: auto`; `--set detector.precision=fp32` "
+            "runs float): the network in int8 under onnxruntime, static quantization "
+            "(per-channel weights, per-tensor activations from min/max over the 200 "
+            "calibration frames of unseen scenes; 64 frames lost 0.008 strict mIoU on seed "
+            "5002), the stem convolution and the two output convolutions kept float. "
             f"Made with `{made}` from `{calib}`; scored with "
             + ", ".join(f"`{c}`" for c in commands) + ":", "", *_EVAL_HEAD, *rows, "",
             "Its speed beside fp32: `perception bench detector` (`runtimes.one_thread`).", ""]

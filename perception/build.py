@@ -10,8 +10,10 @@ Settings (``default_config()``; ``paddysim`` adds its ``oracle`` group):
   ``onnxruntime``: the weights are exported to ONNX when the stack is built (once per
   weights file, kept in :mod:`perception.onnx_cache`) and run by onnxruntime: the same
   boxes (det.txt's two decimals), about 1.5× faster on one core (the overlapped loop's);
-- ``detector.precision``: ``fp32``; ``bf16`` (torch); ``int8`` (onnxruntime, the
-  weights' ``NAME-int8.onnx``: :mod:`perception.detector.quantize`);
+- ``detector.precision``: ``auto`` (default: int8 where onnxruntime runs the network and
+  the weights have their own ``NAME-int8.onnx`` at the input asked, else fp32), ``fp32``;
+  ``bf16`` (torch); ``int8`` (onnxruntime, the weights' ``NAME-int8.onnx``:
+  :mod:`perception.detector.quantize`);
 - ``detector.device`` (``yolo``, torch runtime): ``cpu`` (default) or ``cuda``;
 - ``detector.input_size`` (``yolo`` only): the network input, ``null`` (the weights' own),
   a side (``416``) or ``WIDTHxHEIGHT`` (``640x480``: a camera frame at full resolution);
@@ -32,6 +34,8 @@ it, and a bad key or value is an :class:`~perception.errors.InputError` naming t
 
 from __future__ import annotations
 
+import functools
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import TypeVar
@@ -40,6 +44,7 @@ from perception import assets
 from perception.detector.input_size import parse_input_size
 from perception.detector.nms import BOX_MERGE, check_box_merge
 from perception.errors import InputError
+from perception.fileio import file_sha256
 from perception.plugins import build_plugin, is_plugin, plugin_name
 from perception.settings.core import Group, defaults, validate
 from perception.settings.groups import PERCEPTION
@@ -114,6 +119,7 @@ def build_detector(cfg: dict) -> Detect:
         runtime = detector_runtime(cfg.get("runtime", "torch"), precision, device)
         size = cfg.get("input_size")
         size = None if size is None else parse_input_size(size, "detector.input_size")
+        precision = detector_precision(precision, runtime, weights, size)
         if runtime == "onnxruntime":
             if device != "cpu":
                 raise InputError("detector.runtime onnxruntime: runs on the CPU only; "
@@ -166,14 +172,62 @@ def _runtime(runtime: str, setting: str, onnx_can_run: bool = True) -> str:
 
 def detector_runtime(runtime: str, precision: str = "fp32", device: str = "cpu") -> str:
     """The runtime ``detector.runtime`` means here: ``auto`` is onnxruntime where it is
-    installed and the network runs on the CPU in fp32 or int8, else torch."""
+    installed and the network runs on the CPU in fp32 or int8 (or ``auto``), else torch."""
     return _runtime(runtime, "detector.runtime",
-                    device == "cpu" and precision in ("fp32", "int8"))
+                    device == "cpu" and precision in ("fp32", "int8", "auto"))
+
+
+def detector_precision(precision: str, runtime: str, weights: str | os.PathLike,
+                       size: tuple[int, int] | None = None) -> str:
+    """The arithmetic ``detector.precision`` means for ``weights`` run by ``runtime``
+    (already resolved) at input ``size`` (None: the weights' own): ``auto`` is int8 where
+    onnxruntime runs the network and ``NAME-int8.onnx`` beside the weights was made from
+    them at that input, else fp32; any other value is itself."""
+    if precision != "auto":
+        return precision
+    if runtime != "onnxruntime":
+        return "fp32"
+    return "int8" if _int8_fits(Path(weights), size) else "fp32"
+
+
+def _int8_fits(weights: Path, size: tuple[int, int] | None) -> bool:
+    """Whether the weights' int8 model exists, was quantized from them and takes ``size``."""
+    from perception.detector.quantize import int8_path
+
+    path = int8_path(weights)
+    if not path.is_file():
+        return False
+    stat, wstat = path.stat(), weights.stat()
+    meta = _int8_metadata(str(path.resolve()), stat.st_mtime_ns, stat.st_size,
+                          str(weights.resolve()), wstat.st_mtime_ns, wstat.st_size)
+    if meta is None:
+        return False
+    return size is None or size == meta
 
 
 def encoder_runtime(runtime: str) -> str:
     """The runtime ``encoder.runtime`` means here (``auto``: onnxruntime where installed)."""
     return _runtime(runtime, "encoder.runtime")
+
+
+@functools.lru_cache(maxsize=16)
+def _int8_metadata(path: str, mtime_ns: int, nbytes: int, weights: str, weights_mtime_ns: int,
+                   weights_nbytes: int) -> tuple[int, int] | None:
+    """The input size (width, height) of the int8 model at ``path`` when it is an int8
+    model quantized from ``weights``, else None (read once per version of both files)."""
+    import onnx
+
+    try:
+        model = onnx.load(path, load_external_data=False)
+    except Exception:  # an unreadable file is no int8 model for auto: fp32 runs
+        return None
+    meta = {p.key: p.value for p in model.metadata_props}
+    if meta.get("precision") != "int8" or meta.get("source_sha256") != file_sha256(weights):
+        return None
+    try:
+        return parse_input_size(meta["input_size"], "input_size")
+    except (KeyError, InputError):
+        return None
 
 
 _EXPORTED: dict[tuple, bytes] = {}  # (weights file, mtime, bytes, what) -> its ONNX

@@ -18,8 +18,9 @@ from paddysim.sensors.ego_motion import EgoMotion
 from paddysim.util.rng import stream
 from perception import assets
 from perception import build as perception_build
-from perception.build import detector_runtime, encoder_runtime, set_dotted
+from perception.build import detector_precision, detector_runtime, encoder_runtime, set_dotted
 from perception.build import merge_config as _merge
+from perception.detector.input_size import parse_input_size
 from perception.errors import InputError
 from perception.plugins import with_plugin_record
 from perception.settings import PERCEPTION, Group, defaults
@@ -55,10 +56,14 @@ def recorded_settings(config: dict) -> dict:
     det, enc = out.get("detector", {}), out.get("encoder", {})
     if det.get("kind") == "yolo" and not det.get("weights"):
         det["weights"] = str(DEFAULT_WEIGHTS)
-    # the runtime that ran, not "auto" (which depends on what is installed)
-    if det.get("kind") == "yolo" and det.get("runtime") == "auto":
-        det["runtime"] = detector_runtime("auto", str(det.get("precision", "fp32")),
-                                          str(det.get("device", "cpu")))
+    # the runtime and precision that ran, not "auto" (which depend on what is installed
+    # and on the files beside the weights)
+    if det.get("kind") == "yolo":
+        precision = str(det.get("precision", "fp32"))
+        if det.get("runtime") == "auto":
+            det["runtime"] = detector_runtime("auto", precision, str(det.get("device", "cpu")))
+        if precision == "auto":
+            det["precision"] = _recorded_precision(det)
     if enc.get("runtime") == "auto":
         enc["runtime"] = encoder_runtime("auto")
     if enc.get("kind") in ("auto", "cnn") and not enc.get("weights") and DEFAULT_ENCODER.is_file():
@@ -72,6 +77,17 @@ def recorded_settings(config: dict) -> dict:
         if record is not None:
             out[group]["plugin"] = record
     return out
+
+
+def _recorded_precision(det: dict) -> str:
+    """``detector.precision auto`` resolved as the stack resolves it (fp32 where the
+    weights are missing or the input size is refused: the stack's build reports those)."""
+    try:
+        size = det.get("input_size")
+        size = None if size is None else parse_input_size(size, "detector.input_size")
+        return detector_precision("auto", str(det["runtime"]), det["weights"], size)
+    except (InputError, OSError):
+        return "fp32"
 
 
 def merge_config(user: dict | None, base: dict | None = None, where: str = "config",

@@ -38,10 +38,12 @@ DETECTOR = Group("detector", "the detector of the stack (not the simulator's ora
                          "(0 = off)", minimum=0.0, maximum=1.0, exclusive_maximum=True),
     "threads": Setting("int", 2, "torch / onnxruntime threads; null = the library's choice",
                        minimum=1, maximum=256, nullable=True),
-    "precision": Setting("choice", "fp32", "the network's arithmetic: fp32; bf16 (torch, "
-                         "needs a CPU with native bfloat16); int8 (onnxruntime, the weights' "
+    "precision": Setting("choice", "auto", "the network's arithmetic: auto = int8 where "
+                         "onnxruntime runs the network and the weights have their own "
+                         "NAME-int8.onnx at this input, else fp32; fp32; bf16 (torch, needs a "
+                         "CPU with native bfloat16); int8 (onnxruntime, the weights' "
                          "NAME-int8.onnx made by perception export onnx --int8)",
-                         choices=("fp32", "bf16", "int8")),
+                         choices=("auto", "fp32", "bf16", "int8")),
     "runtime": Setting("choice", "auto", "yolo only: run the weights in torch, or export "
                        "them to ONNX and run onnxruntime; auto = onnxruntime where it is "
                        "installed (CPU, fp32 or int8), else torch",

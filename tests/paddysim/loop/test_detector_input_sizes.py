@@ -56,7 +56,8 @@ def test_onnxruntime_gives_the_same_boxes(frame_and_truth) -> None:
     rgb, _ = frame_and_truth
     out = {}
     for runtime in RUNTIMES:
-        cfg = merge_config({"detector": {"runtime": runtime, "conf_threshold": 0.1}})["detector"]
+        cfg = merge_config({"detector": {"runtime": runtime, "precision": "fp32",
+                                         "conf_threshold": 0.1}})["detector"]
         out[runtime] = build_detector(cfg)(rgb)
     a, b = out["torch"], out["onnxruntime"]
     assert len(a) >= 1 and a.shape == b.shape

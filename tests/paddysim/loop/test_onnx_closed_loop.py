@@ -29,7 +29,7 @@ def test_onnx_detections_match_the_builtin_detector_on_crossing_farmer(tmp_path)
     dets = {}
     for name, kind in (("builtin", "yolo"), ("onnx", f"onnx:{model}")):
         config = pipeline.default_config()
-        config["detector"].update(kind=kind, threads=1)
+        config["detector"].update(kind=kind, threads=1, precision="fp32")
         config["tracker"]["kind"] = "none"
         runner.run(scenario, tmp_path / name, options, pipeline.build(config, scenario.seed))
         dets[name] = read_detections(tmp_path / name / "det.txt")

@@ -70,7 +70,8 @@ def test_a_plugin_that_does_not_load_in_the_worker_is_bad_input(tmp_path, capsys
 @pytest.mark.slow
 def test_the_installed_example_package_runs_from_the_command_line(tmp_path):
     """pip-install examples/paddy_plugins, run its detector, tracker and encoder; with
-    ``min_height`` 0 its detector is the built-in YOLO, so det.txt equals the built-in's."""
+    ``min_height`` 0 its detector is the built-in YOLO in float32, so det.txt equals the
+    built-in's at that precision."""
     target = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
                     "--no-build-isolation", "--no-index", "--target", str(target),
@@ -83,8 +84,10 @@ def test_the_installed_example_package_runs_from_the_command_line(tmp_path):
             "--tracker", "python:paddy_plugins.tracker:make_tracker",
             "--encoder", "python:paddy_plugins.encoder:make_encoder"]
     subprocess.run(plug, check=True, env=env, cwd=tmp_path)
+    # the plug-in runs the float network: the built-in's int8 default would differ
     subprocess.run([sys.executable, *common, "--out", str(tmp_path / "builtin"),
-                    "--tracker", "none"], check=True, env=env, cwd=tmp_path)
+                    "--tracker", "none", "--set", "detector.precision=fp32"], check=True,
+                   env=env, cwd=tmp_path)
     report = json.loads((tmp_path / "plug" / "report.json").read_text())
     assert report["perception"]["detector"] == "paddy_plugins.detector:make_detector"
     assert report["tracking"]["MOTA"] > 0.8

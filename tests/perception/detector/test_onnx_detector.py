@@ -55,7 +55,8 @@ def test_the_exported_model_matches_the_network_it_came_from(exported):
 
 def test_detect_gives_the_builtin_boxes(exported):
     config = default_config()["detector"]
-    builtin = build_detector({**config, "conf_threshold": 0.05, "threads": 1})
+    builtin = build_detector({**config, "precision": "fp32", "conf_threshold": 0.05,
+                              "threads": 1})
     via_onnx = build_detector({**config, "kind": f"onnx:{exported}", "conf_threshold": 0.05,
                                "threads": 1})
     for seed in range(3):

@@ -15,7 +15,12 @@ onnx = pytest.importorskip("onnx")
 
 from perception import assets  # noqa: E402
 from perception.boxes import iou_xyxy  # noqa: E402
-from perception.build import build_detector, default_config, detector_runtime  # noqa: E402
+from perception.build import (  # noqa: E402
+    build_detector,
+    default_config,
+    detector_precision,
+    detector_runtime,
+)
 from perception.detector.quantize import _float_ends, file_sha256, int8_path, quantize_int8  # noqa: E402
 from perception.errors import InputError  # noqa: E402
 
@@ -75,6 +80,27 @@ def test_auto_means_onnxruntime_here_and_torch_where_it_cannot():
     assert detector_runtime("torch", "fp32") == "torch"
     with pytest.raises(InputError, match="detector.runtime"):
         detector_runtime("tensorrt")
+
+
+def test_auto_precision_is_int8_only_where_the_weights_own_int8_model_runs(tmp_path):
+    assert default_config()["detector"]["precision"] == "auto"
+    for explicit in ("fp32", "bf16", "int8"):  # a named precision is itself
+        assert detector_precision(explicit, "onnxruntime", WEIGHTS) == explicit
+    assert detector_precision("auto", "torch", WEIGHTS) == "fp32"
+    mine = tmp_path / "mine.pt"
+    shutil.copy(WEIGHTS, mine)
+    assert detector_precision("auto", "onnxruntime", mine) == "fp32"  # no int8 beside it
+    if not SHIPPED_INT8.is_file():
+        return
+    assert detector_precision("auto", "onnxruntime", WEIGHTS) == "int8"
+    assert detector_precision("auto", "onnxruntime", WEIGHTS, (512, 384)) == "int8"
+    assert detector_precision("auto", "onnxruntime", WEIGHTS, (640, 480)) == "fp32"
+    other = tmp_path / "other.pt"
+    other.write_bytes(WEIGHTS.read_bytes() + b"\0")
+    shutil.copy(SHIPPED_INT8, int8_path(other))  # an int8 model of other weights: float
+    assert detector_precision("auto", "onnxruntime", other) == "fp32"
+    int8_path(mine).write_bytes(b"not onnx")  # an unreadable one: float too
+    assert detector_precision("auto", "onnxruntime", mine) == "fp32"
 
 
 def test_int8_under_torch_is_refused():
