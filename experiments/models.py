@@ -63,6 +63,10 @@ PEM_SCENES = ("head_on_approach", "crossing_farmer", "buffalo_crossing", "far_fi
               "farmer_leading_buffalo", "farmer_postures", "two_farmers_overlap",
               "identity_hidden_by_buffalo")
 PEM_FIT_SEED, PEM_HELDOUT_SEED, PEM_FRAMES = 11, 21, 120
+# more fits of the head-on approach, whose few frames at 1.5-4 m from the machine would
+# otherwise leave the near range's box-bias cells under their minimum of samples (seeds
+# outside the policy validation's 0-19 and the held-out runs' 21)
+PEM_NEAR_SCENE, PEM_NEAR_SEEDS = "head_on_approach", (31, 32, 33, 34, 35, 36, 37, 38)
 PEM_GEOMETRY_SCENES = ("head_on_approach,two_farmers_overlap,identity_hidden_by_buffalo,"
                        "farmer_leading_buffalo,crossing_farmer")
 PEM_POLICIES = ("always_go,stop_if_in_path,slow_down_by_ttc,stop_until_clear,"
@@ -146,7 +150,8 @@ def steps(data: Path) -> dict[str, list[str]]:
     def reid_dataset(images: int, out: str, seed: int) -> list[str]:
         return [*dataset_cmd(data, images, out, seed, 12), "--crops", "--lookalikes"]
 
-    pem = pem_steps(data, sim43, new_enc)
+    # the shipped stack: the 4:3 file (int8 beside it, step int8-43) and encoder-small
+    pem = pem_steps(data, sim43, str(data / "encoder-small" / "encoder.pt"))
 
     return {
         # the data and the two detectors of Table 3 (8 epochs each)
@@ -243,7 +248,8 @@ def steps(data: Path) -> dict[str, list[str]]:
 
 def pem_run_dir(data: Path, scene: str, seed: int) -> Path:
     """The closed-loop run folder of ``scene`` at ``seed`` the error model's steps use."""
-    return data / "pem" / ("fit" if seed == PEM_FIT_SEED else "heldout") / f"{scene}-s{seed}"
+    fit = seed == PEM_FIT_SEED or seed in PEM_NEAR_SEEDS
+    return data / "pem" / ("fit" if fit else "heldout") / f"{scene}-s{seed}"
 
 
 def pem_steps(data: Path, weights: str, encoder: str) -> dict[str, list[str]]:
@@ -252,14 +258,21 @@ def pem_steps(data: Path, weights: str, encoder: str) -> dict[str, list[str]]:
     saw (held-out runs; held-out family seeds)."""
     pd = str(BIN / "paddysim")
     runs = {}
+
+    def run(scene: str, seed: int) -> list[str]:
+        return [pd, "run", "scenario", scene, "--seed", str(seed), "--frames", str(PEM_FRAMES),
+                "--no-video", "--quiet", "--weights", weights, "--set",
+                f"encoder.weights={encoder}", "--overwrite", "--out",
+                str(pem_run_dir(data, scene, seed))]
+
     for seed in (PEM_FIT_SEED, PEM_HELDOUT_SEED):
         for scene in PEM_SCENES:
             kind = "fit" if seed == PEM_FIT_SEED else "heldout"
-            runs[f"pem-run-{kind}-{scene}"] = [
-                pd, "run", "scenario", scene, "--seed", str(seed), "--frames",
-                str(PEM_FRAMES), "--no-video", "--quiet", "--weights", weights, "--set",
-                f"encoder.weights={encoder}", "--overwrite", "--out",
-                str(pem_run_dir(data, scene, seed))]
+            runs[f"pem-run-{kind}-{scene}"] = run(scene, seed)
+    fit_dirs = [str(pem_run_dir(data, s, PEM_FIT_SEED)) for s in PEM_SCENES]
+    for seed in PEM_NEAR_SEEDS:
+        runs[f"pem-run-fit-{PEM_NEAR_SCENE}-s{seed}"] = run(PEM_NEAR_SCENE, seed)
+        fit_dirs.append(str(pem_run_dir(data, PEM_NEAR_SCENE, seed)))
     model = str(data / "pem" / "pem-v2.json")
     geometry = str(data / "pem" / "geometry.json")
     held = [str(pem_run_dir(data, s, PEM_HELDOUT_SEED)) for s in PEM_SCENES]
@@ -267,9 +280,7 @@ def pem_steps(data: Path, weights: str, encoder: str) -> dict[str, list[str]]:
         **runs,
         "pem-geometry": [pd, "pem", "visibility-check", "--scenarios", PEM_GEOMETRY_SCENES,
                          "--seed", "0", "--steps", "150", "--json", geometry],
-        "pem-fit": [pd, "pem", "fit", *[str(pem_run_dir(data, s, PEM_FIT_SEED))
-                                        for s in PEM_SCENES],
-                    "--geometry", geometry, "--out", model],
+        "pem-fit": [pd, "pem", "fit", *fit_dirs, "--geometry", geometry, "--out", model],
         "pem-validate-variables": [pd, "pem", "validate", "--per-variable", *held, "--model",
                                    model, "--json",
                                    str(data / "pem" / "validation-v2-variables.json")],

@@ -60,8 +60,13 @@ class BenchmarkSetup:
     def fingerprint(self) -> dict:
         """The part of the setup the episodes' results depend on (not the cases or seeds:
         a rerun may add some)."""
-        return {"version": self.version, "policy": self.policy, "obs": self.obs,
-                "config": self.config, "latency": self.latency, "rate_hz": self.rate_hz}
+        out = {"version": self.version, "policy": self.policy, "obs": self.obs,
+               "config": self.config, "latency": self.latency, "rate_hz": self.rate_hz}
+        if self.obs == "tracks":  # the files and arithmetic the stack's settings resolve to
+            from paddysim.loop.pipeline import stack_identity
+
+            out["stack"] = stack_identity(self.config["perception"])
+        return out
 
 
 def calibrate_latency(setup: BenchmarkSetup) -> dict:

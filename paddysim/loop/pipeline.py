@@ -79,6 +79,27 @@ def recorded_settings(config: dict) -> dict:
     return out
 
 
+def stack_identity(config: dict) -> dict:
+    """What a result of the stack of ``config`` (the pipeline's settings, extra keys such
+    as the env's ``pem`` ignored) depends on beyond the settings' text: the sha256 of the
+    weight files they resolve to (null weights mean the shipped files, which a release may
+    change) and the runtime and precision that run. Resumable results keep it in their
+    fingerprint, so that a changed default is never mixed with results of the old one."""
+    from pathlib import Path
+
+    from perception.fileio import file_sha256
+
+    record = recorded_settings({k: config[k] for k in SCHEMA.groups if k in config})
+    det, enc = record.get("detector", {}), record.get("encoder", {})
+    out = {"detector": det.get("kind"), "runtime": det.get("runtime"),
+           "precision": det.get("precision")}
+    for name, group in (("detector", det), ("encoder", enc)):
+        weights = group.get("weights")
+        if weights and Path(weights).is_file():
+            out[f"{name}_sha256"] = file_sha256(Path(weights))
+    return out
+
+
 def _recorded_precision(det: dict) -> str:
     """``detector.precision auto`` resolved as the stack resolves it (fp32 where the
     weights are missing or the input size is refused: the stack's build reports those)."""

@@ -50,3 +50,37 @@ def test_auto_builds_the_int8_model():
     fp32 = build_detector({**base, "precision": "fp32"})(image)
     assert np.array_equal(auto, int8) and len(auto) >= 1
     assert auto.shape != fp32.shape or not np.array_equal(auto, fp32)  # not the float network
+
+
+def test_the_stack_identity_follows_the_files_and_the_arithmetic_a_default_means():
+    """Resumable results (benchmark, pem validate) keep it in their fingerprint: the same
+    settings text with another shipped encoder or precision is another stack."""
+    from paddysim.loop.pipeline import stack_identity
+    from perception.fileio import file_sha256
+
+    shipped = stack_identity(merge_config(None))
+    assert shipped["precision"] == "int8" and shipped["runtime"] == "onnxruntime"
+    assert shipped["detector_sha256"] == file_sha256(assets.DETECTOR_WEIGHTS)
+    assert shipped["encoder_sha256"] == file_sha256(assets.ENCODER_WEIGHTS)
+    assert stack_identity({**merge_config(None), "pem": None}) == shipped  # extra keys ignored
+    fp32 = stack_identity(merge_config({"detector": {"precision": "fp32"}}))
+    assert fp32["precision"] == "fp32" and fp32["encoder_sha256"] == shipped["encoder_sha256"]
+    teacher = assets.MODELS_DIR / "encoder.pt"
+    if teacher.is_file():
+        other = stack_identity(merge_config({"encoder": {"weights": str(teacher)}}))
+        assert other["encoder_sha256"] != shipped["encoder_sha256"]
+
+
+def test_a_real_track_benchmark_is_fingerprinted_by_its_stack():
+    from paddysim.envs.paddy_avoid import env_perception_config
+    from paddysim.hazard.benchmark import BenchmarkSetup
+
+    def setup(obs: str, **detector) -> dict:
+        perception = {**env_perception_config({"detector": detector} if detector else None),
+                      "pem": None}
+        return BenchmarkSetup("v1", [], [0], "stop_until_clear", obs,
+                              {"perception": perception}).fingerprint()
+
+    assert "stack" not in setup("ground_truth")  # ground truth runs no stack
+    shipped, fp32 = setup("tracks"), setup("tracks", precision="fp32")
+    assert shipped["stack"]["precision"] == "int8" and fp32["stack"]["precision"] == "fp32"
