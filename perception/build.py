@@ -215,11 +215,11 @@ def _int8_metadata(path: str, mtime_ns: int, nbytes: int, weights: str, weights_
                    weights_nbytes: int) -> tuple[int, int] | None:
     """The input size (width, height) of the int8 model at ``path`` when it is an int8
     model quantized from ``weights``, else None (read once per version of both files)."""
-    import onnx
-
     try:
+        import onnx
+
         model = onnx.load(path, load_external_data=False)
-    except Exception:  # an unreadable file is no int8 model for auto: fp32 runs
+    except Exception:  # no onnx, or an unreadable file: no int8 model for auto, fp32 runs
         return None
     meta = {p.key: p.value for p in model.metadata_props}
     if meta.get("precision") != "int8" or meta.get("source_sha256") != file_sha256(weights):
