@@ -216,9 +216,11 @@ def _denormals(size: tuple[int, int], rounds: int, repeats: dict[str, int],
 def _time_runtimes(size: tuple[int, int], frame: np.ndarray, repeats: int,
                    threads: int) -> dict | None:
     """End-to-end ms of the lite model (trained where shipped) under torch, onnxruntime
-    and, where the shipped int8 model belongs to the shipped weights at this input size,
-    onnxruntime int8, in alternation: at ``threads`` threads and at one (the overlapped
-    loop's worker runs the detector on one core beside the renderer)."""
+    and, where the shipped int8 model belongs to the shipped weights, onnxruntime int8
+    (the stack's default precision), in alternation: at ``threads`` threads and at one
+    (the overlapped loop's worker runs the detector on one core beside the renderer).
+    Trained weights are timed at their own input, as the stack runs them; random ones at
+    ``size``. ``size`` in the result says which."""
     try:
         import onnx  # noqa: F401
         import onnxruntime  # noqa: F401
@@ -239,6 +241,9 @@ def _time_runtimes(size: tuple[int, int], frame: np.ndarray, repeats: int,
             source = Path(tmp) / "lite.pt"
             save_weights(_model(name, size), source, ["person", "water_buffalo"])
         model = load_weights(source, expected_config=name)[0]
+        if out["weights"] == "trained":
+            size = (model.input_size, model.input_height)
+        out["size"] = size_text(*size)
         fp32 = export_onnx(source, Path(tmp) / "lite.onnx", img_size=size)
         int8 = int8_path(source)
         if int8.is_file():

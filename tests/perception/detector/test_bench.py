@@ -164,6 +164,10 @@ def test_bench_cli_json_keys(tmp_path, capsys) -> None:
     assert set(data["ratio_wide_over_lite"]) == {"network", "e2e"}
     assert data["ratio_wide_over_lite"]["network"]["rounds"] == 2
     runtimes = data["runtimes"]  # onnx and onnxruntime come with `make install`
-    assert set(runtimes["e2e_ms_per_frame_640x480"]) == {"torch", "onnxruntime"}
-    assert runtimes["ratio_torch_over_onnxruntime"] > 0 and runtimes["weights"] == "trained"
+    # trained weights are timed at their own input, with the int8 model the stack runs
+    assert runtimes["size"] == "512x384" and runtimes["weights"] == "trained"
+    assert set(runtimes["e2e_ms_per_frame_640x480"]) == {"torch", "onnxruntime",
+                                                          "onnxruntime_int8"}
+    assert runtimes["one_thread_ratio_fp32_over_int8"] > 0
+    assert runtimes["ratio_torch_over_onnxruntime"] > 0
     assert isinstance(data["goals"]["lite_onnxruntime_e2e_le_25ms"], bool)
