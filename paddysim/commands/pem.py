@@ -314,16 +314,15 @@ def validate_main(args: argparse.Namespace) -> int:
     args.scenario = scenarios[0]
     config = env_config(args)
     config["perception"]["pem"] = model
+    from paddysim.loop.pipeline import stack_identity
     from perception.fileio import file_sha256
 
     # what a job's result depends on: the model's bytes (not its path, so that a clone
     # resumes), the seeds and the env settings (not the scenario: each job names its own),
-    env_settings = {k: v for k, v in config.items() if k != "scenario"}
-    env_settings["perception"] = {k: v for k, v in config["perception"].items() if k != "pem"}
-    from paddysim.loop.pipeline import stack_identity
-
     # and the files and arithmetic the stack's settings resolve to (a new default encoder
     # or precision must not be mixed with jobs of the old one)
+    env_settings = {k: v for k, v in config.items() if k != "scenario"}
+    env_settings["perception"] = {k: v for k, v in config["perception"].items() if k != "pem"}
     fingerprint = json.loads(json.dumps(
         {"model_sha256": file_sha256(Path(model)), "episodes": args.episodes,
          "first_seed": args.seed, "config": env_settings,
