@@ -44,7 +44,6 @@ from perception import assets
 from perception.detector.input_size import parse_input_size
 from perception.detector.nms import BOX_MERGE, check_box_merge
 from perception.errors import InputError
-from perception.fileio import file_sha256
 from perception.plugins import build_plugin, is_plugin, plugin_name
 from perception.settings.core import Group, defaults, validate
 from perception.settings.groups import PERCEPTION
@@ -200,14 +199,7 @@ def _int8_fits(weights: Path, size: tuple[int, int] | None) -> bool:
     stat, wstat = path.stat(), weights.stat()
     meta = _int8_metadata(str(path.resolve()), stat.st_mtime_ns, stat.st_size,
                           str(weights.resolve()), wstat.st_mtime_ns, wstat.st_size)
-    if meta is None:
-        return False
-    return size is None or size == meta
-
-
-def encoder_runtime(runtime: str) -> str:
-    """The runtime ``encoder.runtime`` means here (``auto``: onnxruntime where installed)."""
-    return _runtime(runtime, "encoder.runtime")
+    return meta is not None and (size is None or size == meta)
 
 
 @functools.lru_cache(maxsize=16)
@@ -215,6 +207,8 @@ def _int8_metadata(path: str, mtime_ns: int, nbytes: int, weights: str, weights_
                    weights_nbytes: int) -> tuple[int, int] | None:
     """The input size (width, height) of the int8 model at ``path`` when it is an int8
     model quantized from ``weights``, else None (read once per version of both files)."""
+    from perception.detector.quantize import check_source
+
     try:
         import onnx
 
@@ -222,12 +216,16 @@ def _int8_metadata(path: str, mtime_ns: int, nbytes: int, weights: str, weights_
     except Exception:  # no onnx, or an unreadable file: no int8 model for auto, fp32 runs
         return None
     meta = {p.key: p.value for p in model.metadata_props}
-    if meta.get("precision") != "int8" or meta.get("source_sha256") != file_sha256(weights):
-        return None
     try:
+        check_source(Path(path), meta, Path(weights), "detector.precision auto")
         return parse_input_size(meta["input_size"], "input_size")
     except (KeyError, InputError):
         return None
+
+
+def encoder_runtime(runtime: str) -> str:
+    """The runtime ``encoder.runtime`` means here (``auto``: onnxruntime where installed)."""
+    return _runtime(runtime, "encoder.runtime")
 
 
 _EXPORTED: dict[tuple, bytes] = {}  # (weights file, mtime, bytes, what) -> its ONNX

@@ -76,6 +76,11 @@ _IDLE: list[BulletSession] = []  # closed EGL sessions, emptied, for the next wo
 _IDLE_LOCK = threading.Lock()
 
 
+def _reuse_wanted() -> bool:
+    """Whether this process keeps closed EGL sessions for its next world (opt-in)."""
+    return os.environ.get(REUSE_ENV, "0") == "1"
+
+
 @dataclass
 class BulletSession:
     """One physics client and the renderer chosen for it."""
@@ -93,8 +98,7 @@ class BulletSession:
             return
         self.closed = True
         with quiet_native_stdout(), contextlib.suppress(p.error):
-            if self.egl and not self.shadow_pass and \
-                    os.environ.get(REUSE_ENV, "0") == "1":
+            if self.egl and not self.shadow_pass and _reuse_wanted():
                 p.resetSimulation(physicsClientId=self.client)
                 with _IDLE_LOCK:
                     if not _IDLE:
@@ -127,7 +131,7 @@ def connect(time_step: float, use_egl: bool = True) -> BulletSession:
     """A DIRECT client with a fixed time step (s) and, where possible, the EGL plugin (an
     idle emptied EGL session of this process when there is one)."""
     reused = None
-    if use_egl and os.environ.get(REUSE_ENV, "0") == "1":
+    if use_egl and _reuse_wanted():
         with _IDLE_LOCK:
             reused = _IDLE.pop() if _IDLE else None
     if reused is not None and p.isConnected(physicsClientId=reused.client):
