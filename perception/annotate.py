@@ -43,9 +43,11 @@ class VideoWriter:
     """H.264 (yuv420p, plays in browsers) through imageio-ffmpeg's bundled ffmpeg; falls
     back to OpenCV's mp4v where libx264 is unavailable.
 
-    x264's ``veryfast`` preset: the default (``medium``) cost about 3x the CPU per
-    640x480 frame (55 against 18 ms of ffmpeg's time on a loaded 2-core host) for a file
-    of the same size, and the encoder shares the cores with the renderer and the network.
+    x264's ``ultrafast`` preset at CRF 20 (imageio's ``quality=6``): the encoder shares
+    the cores with the renderer and the network, and per 640x480 frame of the paddy field
+    it costs ffmpeg about a third of the CPU of ``veryfast`` at CRF 15 (4.3 against
+    12.9 ms) for the same fidelity (PSNR 41.2 against 41.4 dB) and a file about 1.4x
+    the size; the default preset (``medium``) costs about 3x ``veryfast``'s CPU.
     """
 
     def __init__(self, path: str | Path, fps: float) -> None:
@@ -57,9 +59,9 @@ class VideoWriter:
 
             self._writer = iio.get_writer(str(self.path), fps=fps, codec="libx264",
                                           pixelformat="yuv420p", macro_block_size=16,
-                                          ffmpeg_log_level="error", quality=7,
+                                          ffmpeg_log_level="error", quality=6,
                                           format="FFMPEG",
-                                          output_params=["-preset", "veryfast"])
+                                          output_params=["-preset", "ultrafast"])
         except Exception:  # noqa: BLE001 - any encoder failure → the OpenCV fallback
             self._writer = None
 

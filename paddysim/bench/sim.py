@@ -6,9 +6,19 @@ detail), four farmers and two buffaloes in view, the machine driving. Each frame
 ``getCameraImage`` (colour, depth, segmentation) plus the image effects, with the bodies
 outside the camera frustum parked and the EGL plugin's shadow-map pass off (it shows
 nothing here; ``shadow_pass`` in the JSON says whether it could be switched off); ground
-truth is timed separately. Goal: >= 25 FPS with the full field and reflections on 2 CPU cores.
+truth is timed separately. Goal: render and ground truth at >= 35 FPS with the full
+field and reflections on 2 CPU cores.
 ``conditions`` prices the scene conditions (:mod:`paddysim.sensors.conditions`): render
 FPS of the same scene without a ``conditions`` block and with each preset.
+
+``layers`` prices what the renderer draws, for one pose of the same scene: the raw
+``getCameraImage`` (no image effects) with the layers of :data:`LAYERS` taken away one by
+one (each state lacks its layer and every one before it; hidden parts parked as the sim
+parks them, seedling tiles removed as the LOD removes them), down to the empty frame,
+whose time is the renderer's fixed cost (clearing, reading back and the plugin's copies);
+each state with and without the segmentation pass. The states are timed going down and
+again coming back up, so that a drift of the host's load falls on both ends; the figure
+is the median over both.
 """
 
 from __future__ import annotations
@@ -23,10 +33,13 @@ from paddysim.scenario.loader import Scenario
 from paddysim.scenario.schema import SCHEMA, _Validator
 from paddysim.sensors import groundtruth
 from paddysim.sensors.conditions import PRESETS
+from paddysim.world.body import HIDDEN_Z
+from paddysim.world.bullet import p
 from paddysim.world.field import FieldConfig
 from paddysim.world.world import World
 
-GOAL_FPS = 25.0
+GOAL_FPS = 35.0  # render and ground truth, with reflections
+LAYERS = ("mirrored_parts", "actors", "seedlings", "bunds_and_trees", "water", "machine")
 
 
 def bench_scenario(reflections: bool, width: int = 640, height: int = 480,
@@ -106,11 +119,101 @@ def measure_conditions(frames: int, warmup: int = 30) -> dict:
             world.close()
 
 
+class _NoView:
+    """A frustum that sees nothing: the seedling LOD then removes every tile."""
+
+    def spheres_visible(self, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        return np.zeros(len(centres), bool)
+
+
+def _layer_switches(world: World) -> dict[str, tuple]:
+    """Per layer of :data:`LAYERS`, (hide, show): callables that take it out of the
+    scene and put it back as it was."""
+    kw = dict(physicsClientId=world.session.client)
+
+    def parked(uids: list[int]) -> tuple:
+        poses = [p.getBasePositionAndOrientation(u, **kw) for u in uids]
+
+        def hide() -> None:
+            for u in uids:
+                p.resetBasePositionAndOrientation(u, [0.0, 0.0, HIDDEN_Z], [0, 0, 0, 1], **kw)
+
+        def show() -> None:
+            for u, (pos, quat) in zip(uids, poses, strict=True):
+                p.resetBasePositionAndOrientation(u, pos, quat, **kw)
+        return hide, show
+
+    field = world.field
+    pose = world.camera_pose()
+    frustum = world.camera.frustum(pose)
+    bodies = [world.machine_body, *(a.body for a in world.actors)]
+    return {
+        "mirrored_parts": parked([u for b in bodies for u in b.mirror_uids]),
+        "actors": parked([u for a in world.actors for u in a.body.uids]),
+        "seedlings": (lambda: field.update_lod(pose[:2, 3], _NoView()),
+                      lambda: field.update_lod(pose[:2, 3], frustum)),
+        "bunds_and_trees": parked([*field.bund_uids, *field.scenery_uids]),
+        "water": parked([field.water_uid]),
+        "machine": parked(list(world.machine_body.uids)),
+    }
+
+
+def measure_layers(frames: int) -> dict:
+    """The raw render's ms by layer (see the module docstring): ``full_ms`` and
+    ``empty_ms`` (the fixed cost), each layer's ``added_ms`` with and without the
+    segmentation pass, and the segmentation pass's ms in the full and the empty scene."""
+    world = World(bench_scenario(True))
+    try:
+        for _ in range(30):  # the actors walk into their places; caches fill
+            world.step()
+            world.render()
+        pose = world.camera_pose()
+        camera = world.camera
+        switches = _layer_switches(world)
+        times: dict[tuple[int, bool], list[float]] = {}
+
+        def time_state(state: int) -> None:
+            for seg in (True, False):
+                ms = median_ms(lambda seg=seg: camera.capture(pose, seg), frames, warmup=2)
+                times.setdefault((state, seg), []).append(ms)
+
+        time_state(0)
+        for k, layer in enumerate(LAYERS, start=1):  # going down...
+            switches[layer][0]()
+            time_state(k)
+        for k in range(len(LAYERS), 0, -1):  # ...and back up
+            if k < len(LAYERS):
+                time_state(k)
+            switches[LAYERS[k - 1]][1]()
+        time_state(0)
+        ms = {key: float(np.median(v)) for key, v in times.items()}
+        last = len(LAYERS)
+
+        def added(seg: bool) -> dict[str, float]:
+            return {layer: round(ms[k - 1, seg] - ms[k, seg], 2)
+                    for k, layer in enumerate(LAYERS, start=1)}
+        return {
+            "order": list(LAYERS),
+            "full_ms": round(ms[0, True], 2),
+            "full_ms_without_segmentation": round(ms[0, False], 2),
+            "empty_ms": round(ms[last, True], 2),
+            "empty_ms_without_segmentation": round(ms[last, False], 2),
+            "added_ms": added(True),
+            "added_ms_without_segmentation": added(False),
+            "segmentation_pass_ms": {"full": round(ms[0, True] - ms[0, False], 2),
+                                     "empty": round(ms[last, True] - ms[last, False], 2)},
+            "frames_per_state": frames,
+        }
+    finally:
+        world.close()
+
+
 def main(args: argparse.Namespace) -> int:
     frames = args.repeats or 60
     with_refl, step_ms = measure(True, frames)
     without_refl, _ = measure(False, frames)
     looks = measure_conditions(frames)
+    layers = measure_layers(max(5, frames // 3))
     result = {
         "benchmark": "sim",
         "size": "640x480",
@@ -121,8 +224,9 @@ def main(args: argparse.Namespace) -> int:
         # render FPS with reflections, without a conditions block and with each preset
         "conditions": {name: look["render_fps"] for name, look in looks.items()},
         "conditions_detail": looks,
-        "goal": {"render_fps_with_reflections": GOAL_FPS,
-                 "met": with_refl["render_fps"] >= GOAL_FPS},
+        "layers": layers,
+        "goal": {"render_and_gt_fps_with_reflections": GOAL_FPS,
+                 "met": with_refl["render_and_gt_fps"] >= GOAL_FPS},
         "machine": machine(),
     }
     return emit(result, args.json_out)

@@ -10,6 +10,11 @@ sky, the water's sky reflection (Fresnel-like, by image row) and ripples (a rema
 water pixels) are applied in image space afterwards, so they cost no extra render; so are
 a scenario's conditions (light, shadows, glare, haze, exposure:
 :mod:`paddysim.sensors.conditions`).
+
+The mask costs the EGL plugin a second pass (``paddysim bench sim`` prices it, ``layers``)
+but cannot be rebuilt from the colour pass's depth: that buffer is 16-bit (steps of
+1/65536 of the 0..1 range: 1.5 cm at 10 m, 6 cm at 20 m, 38 cm at 50 m), so a shin
+among seedling blades at those ranges cannot be told from the blades in front of it.
 """
 
 from __future__ import annotations
@@ -212,16 +217,28 @@ class Camera:
         """The view frustum for a camera pose (4, 4), for culling before a render."""
         return Frustum(self.K, self.cfg.width, self.cfg.height, world_from_camera, NEAR, FAR)
 
-    def render(self, index: int, t: float, world_from_camera: np.ndarray) -> Frame:
+    def capture(self, world_from_camera: np.ndarray, segmentation: bool = True
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The renderer's raw output for a pose (4, 4): RGBA (H, W, 4) uint8, the depth
+        buffer (H, W) float32 in 0..1 (16-bit on the EGL plugin) and the segmentation
+        mask (H, W) int32; without ``segmentation`` the renderer skips the mask's pass
+        (the mask is then all -1), which only a benchmark wants."""
         cfg = self.cfg
+        flags = p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX if segmentation \
+            else p.ER_NO_SEGMENTATION_MASK
         with quiet_native_stdout():  # the EGL plugin prints driver banners now and then
             _, _, rgba, depth, seg = p.getCameraImage(
                 cfg.width, cfg.height, look_from(world_from_camera), self._proj,
                 renderer=self.renderer, lightDirection=self.light_direction,
-                flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX, physicsClientId=self.client)
+                flags=flags, physicsClientId=self.client)
         rgba = np.asarray(rgba, dtype=np.uint8).reshape(cfg.height, cfg.width, 4)
-        seg = np.asarray(seg, dtype=np.int32).reshape(cfg.height, cfg.width)
         depth = np.asarray(depth, dtype=np.float32).reshape(cfg.height, cfg.width)
+        if not segmentation:
+            return rgba, depth, np.full((cfg.height, cfg.width), -1, np.int32)
+        return rgba, depth, np.asarray(seg, dtype=np.int32).reshape(cfg.height, cfg.width)
+
+    def render(self, index: int, t: float, world_from_camera: np.ndarray) -> Frame:
+        rgba, depth, seg = self.capture(world_from_camera)
         rgb = cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB)  # ~70x faster than a strided numpy copy
         cond = self.conditions
         if cond is None:

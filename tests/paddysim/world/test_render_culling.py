@@ -130,3 +130,42 @@ def test_pruned_closest_points_equal_the_every_pair_query(make_scenario):
                     assert g == pytest.approx(max(w, 0.0), abs=1e-9)
                     compared += 1
     assert compared > 100
+
+
+def test_capture_without_the_mask_pass_draws_the_same_colour_and_depth(make_scenario):
+    with World(make_scenario({**DRIVING, "actors": [farmer(6.0, 0.3)]})) as world:
+        world.step()
+        pose = world.render().world_from_camera
+        rgba, depth, seg = world.camera.capture(pose)
+        rgba_only, depth_only, no_seg = world.camera.capture(pose, segmentation=False)
+        np.testing.assert_array_equal(rgba, rgba_only)
+        np.testing.assert_array_equal(depth, depth_only)
+        assert (no_seg == -1).all()
+        assert (seg == world.actors[0].body.uids[1]).any()  # the torso is in the mask
+
+
+def test_render_layers_benchmark_puts_every_layer_back(make_scenario):
+    from paddysim.bench.sim import LAYERS, _layer_switches
+
+    scenario = make_scenario({**DRIVING, "actors": [
+        farmer(6.0, 0.3), {"kind": "buffalo", "start": [12.0, -2.0], "heading": 60}]})
+    with World(scenario) as world:
+        world.step()
+        pose = world.render().world_from_camera
+        before = world.camera.capture(pose)
+        tiles_before = world.field._uid[world.field._uid >= 0].copy()
+        switches = _layer_switches(world)
+        for layer in LAYERS:
+            switches[layer][0]()
+        empty_rgba, empty_depth, empty_seg = world.camera.capture(pose)
+        assert (empty_seg == -1).all() and (empty_depth == 1.0).all()  # nothing drawn
+        for layer in reversed(LAYERS):
+            switches[layer][1]()
+        after = world.camera.capture(pose)
+        np.testing.assert_array_equal(before[0], after[0])
+        np.testing.assert_array_equal(before[1], after[1])
+        # seedling tiles come back as new bodies (new uids), everything else as it was
+        tiles_after = world.field._uid[world.field._uid >= 0]
+        assert len(tiles_after) == len(tiles_before) > 0
+        np.testing.assert_array_equal(np.where(np.isin(before[2], tiles_before), -2, before[2]),
+                                      np.where(np.isin(after[2], tiles_after), -2, after[2]))
