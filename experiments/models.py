@@ -67,6 +67,12 @@ PEM_FIT_SEED, PEM_HELDOUT_SEED, PEM_FRAMES = 11, 21, 120
 # otherwise leave the near range's box-bias cells under their minimum of samples (seeds
 # outside the policy validation's 0-19 and the held-out runs' 21)
 PEM_NEAR_SCENE, PEM_NEAR_SEEDS = "head_on_approach", (31, 32, 33, 34, 35, 36, 37, 38)
+# and near-range fit scenes (experiments/pem_scenes/near-*.yaml): a farmer or a buffalo
+# walking into a slow or stopped machine, so that the frames where the body runs past
+# the image's bottom edge (box_border) come from more than the head-on scene's few
+_REPO = Path(__file__).resolve().parents[1]
+PEM_CUT_SCENES = tuple(sorted(str(p.relative_to(_REPO)) for p in
+                              (_REPO / "experiments" / "pem_scenes").glob("near-*.yaml")))
 PEM_GEOMETRY_SCENES = ("head_on_approach,two_farmers_overlap,identity_hidden_by_buffalo,"
                        "farmer_leading_buffalo,crossing_farmer")
 PEM_POLICIES = ("always_go,stop_if_in_path,slow_down_by_ttc,stop_until_clear,"
@@ -259,11 +265,13 @@ def pem_steps(data: Path, weights: str, encoder: str) -> dict[str, list[str]]:
     pd = str(BIN / "paddysim")
     runs = {}
 
-    def run(scene: str, seed: int) -> list[str]:
-        return [pd, "run", "scenario", scene, "--seed", str(seed), "--frames", str(PEM_FRAMES),
+    def run(scene: str, seed: int | None, out: Path | None = None) -> list[str]:
+        """``paddysim run`` of ``scene`` at ``seed`` (None: the scene file's own)."""
+        seeded = [] if seed is None else ["--seed", str(seed)]
+        return [pd, "run", "scenario", scene, *seeded, "--frames", str(PEM_FRAMES),
                 "--no-video", "--quiet", "--weights", weights, "--set",
                 f"encoder.weights={encoder}", "--overwrite", "--out",
-                str(pem_run_dir(data, scene, seed))]
+                str(out or pem_run_dir(data, scene, seed))]
 
     for seed in (PEM_FIT_SEED, PEM_HELDOUT_SEED):
         for scene in PEM_SCENES:
@@ -273,6 +281,10 @@ def pem_steps(data: Path, weights: str, encoder: str) -> dict[str, list[str]]:
     for seed in PEM_NEAR_SEEDS:
         runs[f"pem-run-fit-{PEM_NEAR_SCENE}-s{seed}"] = run(PEM_NEAR_SCENE, seed)
         fit_dirs.append(str(pem_run_dir(data, PEM_NEAR_SCENE, seed)))
+    for path in PEM_CUT_SCENES:
+        name = Path(path).stem
+        runs[f"pem-run-fit-{name}"] = run(path, None, data / "pem" / "fit" / name)
+        fit_dirs.append(str(data / "pem" / "fit" / name))
     model = str(data / "pem" / "pem-v2.json")
     geometry = str(data / "pem" / "geometry.json")
     held = [str(pem_run_dir(data, s, PEM_HELDOUT_SEED)) for s in PEM_SCENES]

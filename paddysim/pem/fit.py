@@ -20,12 +20,16 @@ the frame's detections and to its tracks (IoU >= ``match_iou``, one to one). Fro
 - **blind zone**: the largest range r such that every range bin below r with data has a
   tracked share under one half — where the camera no longer keeps a track.
 
-Version 2 adds (see :mod:`paddysim.pem.edges` and :mod:`paddysim.pem.chain`):
+Version 2 adds (see :mod:`paddysim.pem.edges`, :mod:`paddysim.pem.border` and
+:mod:`paddysim.pem.chain`):
 
 - **box_bias**: the mean offset (bias) and spread of each box edge of matched tracks
   against the amodal box, per class and range bin, from objects at least half seen and
   inside the image; the sampler applies these instead of ``box_noise`` (kept for the
   report and for comparison);
+- **box_border**: where the amodal box ends below the image (a body cut by the bottom
+  edge, near the machine), the quantiles of the tracked box's bottom as a share of the
+  image height, per class and range bin;
 - **miss_chain**: hit → miss and miss → hit transition counts per range bin along each
   object's consecutive frames in view (correlated misses).
 """
@@ -39,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from paddysim.pem import bins
+from paddysim.pem.border import fit_border
 from paddysim.pem.chain import count_transitions
 from paddysim.pem.edges import fit_edges
 from paddysim.pem.match import assign
@@ -202,6 +207,7 @@ def fit(paths: list[str | Path], min_iou: float = MATCH_IOU, max_age_frames: int
     runs = [load_run(p) for p in paths]
     rates = {run.rate for run in runs}
     edge_samples: list[tuple] = []
+    border_samples: list[tuple[str, int, float]] = []
     sequences: list[tuple[list[int], list[bool]]] = []
     for k, run in enumerate(runs):
         _tally_run(run, tally, min_iou)
@@ -209,6 +215,9 @@ def fit(paths: list[str | Path], min_iou: float = MATCH_IOU, max_age_frames: int
             for s in frames:
                 edge_samples.append((s.record["class_name"], s.range_bin, (k, actor),
                                      s.edge_error))
+                if s.bottom_share is not None:
+                    border_samples.append((s.record["class_name"], s.range_bin,
+                                           s.bottom_share))
             for part in stretches(frames):
                 sequences.append(([s.range_bin for s in part], [s.detected for s in part]))
     n_bins = len(bins.RANGE_EDGES) - 1
@@ -235,6 +244,7 @@ def fit(paths: list[str | Path], min_iou: float = MATCH_IOU, max_age_frames: int
         "tracked": {"trials": trk_trials, "hits": trk_hits},
         "box_noise": _noise(tally),
         "box_bias": fit_edges(edge_samples),
+        "box_border": fit_border(border_samples, n_bins),
         "miss_chain": count_transitions(sequences, n_bins),
         "tracking": {
             "confirmation_delay_frames": {"values": sorted(delays),

@@ -8,7 +8,8 @@ share — so a sparse table still answers everywhere with the most specific data
 
 Versions: a version 2 file (``paddysim pem fit`` writes it) adds ``box_bias`` (edge biases
 and spreads by class and range, :mod:`paddysim.pem.edges`) and ``miss_chain`` (correlated
-misses, :mod:`paddysim.pem.chain`). A version 1 file still loads and samples exactly as
+misses, :mod:`paddysim.pem.chain`), and may add ``box_border`` (the box bottom of bodies
+cut by the image's bottom edge, :mod:`paddysim.pem.border`). A version 1 file still loads and samples exactly as
 before (one box noise for all ranges, independent misses): ``version`` tells the sampler
 which parts it has. Any other version is refused naming the versions this paddysim reads.
 """
@@ -23,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from paddysim.pem import bins
+from paddysim.pem.border import BorderTable
 from paddysim.pem.chain import persistence
 from paddysim.pem.edges import EdgeTable, GeometryTable
 from paddysim.pem.fit import FORMAT, VERSIONS
@@ -189,6 +191,7 @@ class PerceptionErrorModel:
         self.false_boxes = np.array(boxes, float).reshape(-1, 4)
         self.blind_zone_m = float(_number(data, "blind_zone.range_m", source, low=0))
         self.edges: EdgeTable | None = None
+        self.border: BorderTable | None = None
         self.geometry: GeometryTable | None = None
         self.miss_lam: list[float] | None = None
         if self.version >= 2:
@@ -229,6 +232,8 @@ class PerceptionErrorModel:
                                  f"range_bin (0..{n_bins - 1}), samples (integer >= 0), mean "
                                  f"and std (4 finite numbers, std >= 0); got {c!r:.80}")
         self.edges = EdgeTable(data[bb])
+        self.border = None if data.get("box_border") is None else \
+            self._border(data, source, n_bins)
         if data.get("geometry") is not None:
             g = "geometry"
             for i, c in enumerate(_need(data, f"{g}.cells", list, source)):
@@ -257,6 +262,29 @@ class PerceptionErrorModel:
                              "after_miss)")
         _number(data, f"{mc}.min_opportunities", source, low=1, integer=True)
         self.miss_lam, self.miss_lam_pooled = persistence(data[mc])
+
+    @staticmethod
+    def _border(data: dict, source: str, n_bins: int) -> BorderTable:
+        """Check and load the optional ``box_border`` section (:mod:`paddysim.pem.border`)."""
+        bd = "box_border"
+        levels = _numbers(data, f"{bd}.levels", source, low=0, high=1)
+        if len(levels) < 2 or any(b <= a for a, b in zip(levels, levels[1:], strict=False)):
+            raise InputError(f"{source}: field {bd}.levels must rise from 0 to 1 in at least "
+                             "two steps")
+        n = len(levels)
+        if data[bd].get("all", {}).get("quantiles") is not None:
+            _numbers(data, f"{bd}.all.quantiles", source, n, low=0, high=1)
+        for i, c in enumerate(_need(data, f"{bd}.cells", list, source)):
+            q = c.get("quantiles") if isinstance(c, dict) else None
+            ok = isinstance(c, dict) and isinstance(c.get("class"), str) and \
+                _is_int(c.get("range_bin")) and 0 <= c["range_bin"] < n_bins and \
+                isinstance(q, list) and len(q) == n and all(map(_is_number, q)) and \
+                all(0 <= v <= 1 for v in q) and all(b >= a for a, b in zip(q, q[1:], strict=False))
+            if not ok:
+                raise InputError(f"{source}: field {bd}.cells[{i}] needs class (string), "
+                                 f"range_bin (0..{n_bins - 1}) and quantiles ({n} rising "
+                                 f"numbers in 0..1); got {c!r:.80}")
+        return BorderTable(data[bd])
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> PerceptionErrorModel:

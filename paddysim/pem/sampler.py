@@ -26,7 +26,10 @@ the visibility is the cheap occlusion stand-in of :mod:`paddysim.pem.visibility`
 in-image share times the share not hidden behind nearer actors); a detection depends on
 the previous frame's through the miss chain (:mod:`paddysim.pem.chain`); and the box's
 four edges move by the fitted bias and spread of the actor's class and range bin
-(:mod:`paddysim.pem.edges`), through a standardised AR(1) state per track.
+(:mod:`paddysim.pem.edges`), through a standardised AR(1) state per track. Where the
+body runs past the image's bottom edge and the model has a ``box_border`` part, the box's
+bottom is drawn from its fitted quantiles through the same state instead
+(:mod:`paddysim.pem.border`), not clipped onto the last row.
 """
 
 from __future__ import annotations
@@ -181,6 +184,16 @@ def edge_offsets(model: PerceptionErrorModel, s: _State, class_name: str,
     return [mean[j] + std[j] * s.noise[j] for j in range(4)]
 
 
+def cut_bottom(model: PerceptionErrorModel, s: _State, ref, class_name: str,
+               range_m: float, image_height: float) -> float | None:
+    """The box bottom (px) where the reference box ``ref`` ends below the image: the
+    model's ``box_border`` quantiles at the track's bottom-edge state; else None."""
+    if model.border is None or ref[3] <= image_height:
+        return None
+    share = model.border.share(class_name, bins.range_bin(range_m), s.noise[3])
+    return None if share is None else share * image_height
+
+
 class PemTracks:
     """Per-episode sampler (see the module docstring); ``rng`` seeds every draw."""
 
@@ -270,7 +283,8 @@ class PemTracks:
     def _observed_edges(self, s: _State, box, pose, class_name: str, range_m: float
                         ) -> PemTrack:
         """Version 2: each edge of the projected box moved by the class and range bin's
-        bias and spread, then clipped to the image."""
+        bias and spread (the bottom of a cut body from ``box_border``), then clipped to
+        the image."""
         e = edge_offsets(self.model, s, class_name, range_m)
         if self.model.geometry is not None:  # the cylinder → where the amodal box is
             box = undo_offsets(box, self.model.geometry.lookup(class_name,
@@ -278,6 +292,9 @@ class PemTracks:
         w, h = box[2] - box[0], box[3] - box[1]
         x1, y1 = box[0] + e[0] * w, box[1] + e[1] * h
         x2, y2 = box[2] + e[2] * w, box[3] + e[3] * h
+        cut = cut_bottom(self.model, s, box, class_name, range_m, self.h)
+        if cut is not None:
+            y2 = cut
         x1, x2 = max(min(x1, x2), 0.0), min(max(x1, x2), self.w)
         y1, y2 = max(min(y1, y2), 0.0), min(max(y1, y2), self.h)
         ground = ground_point(self.K, pose, 0.5 * (x1 + x2), y2) if x2 > x1 and y2 > y1 \

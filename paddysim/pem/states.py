@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from paddysim.pem import bins
+from paddysim.pem.border import bottom_share
 from paddysim.pem.edges import edge_errors
 from paddysim.pem.match import assign
 from paddysim.pem.runs import Run
@@ -30,6 +31,8 @@ class FrameState:
     detected: bool
     track_id: int | None
     edge_error: tuple[float, float, float, float] | None  # vs the amodal box, when tracked
+    # the tracked box's bottom / image height when the amodal box ends below the image
+    bottom_share: float | None = None
 
 
 def box_reference(record: dict) -> list[float] | None:
@@ -64,9 +67,11 @@ def object_states(run: Run, min_iou: float) -> dict[int, list[FrameState]]:
             ref = box_reference(rec)
             if j is not None and ref is not None:
                 err = edge_errors(ref, tboxes[j])
+            share = bottom_share(rec.get("amodal_box"), tboxes[j], run.height) \
+                if j is not None else None
             out[int(rec["actor_id"])].append(FrameState(
                 f, rec, r, bins.range_bin(r), i in to_det,
-                int(ids[j]) if j is not None else None, err))
+                int(ids[j]) if j is not None else None, err, share))
     return out
 
 

@@ -10,6 +10,8 @@ sides the same quantities are read per object:
 - ``detected``, ``tracked``: 0/1 per object-frame in view;
 - ``edge_x1`` … ``edge_y2``: each edge's error against the amodal box (units of its width
   or height), per tracked object-frame at least half seen and inside the image;
+- ``bottom_cut``: the tracked box's bottom as a share of the image height, per tracked
+  object-frame whose amodal box ends below the image (a body cut by the bottom edge);
 - ``confirmation_delay``: frames from an untracked object's first detection to its track;
 - ``track_length``: frames of one track id on one object without a break;
 - ``miss_run``: frames of a run of misses between two hits (correlated misses).
@@ -34,12 +36,12 @@ from paddysim.pem.distances import halves, ks, wasserstein
 from paddysim.pem.edges import edge_errors
 from paddysim.pem.model import PerceptionErrorModel
 from paddysim.pem.runs import Run, load_run
-from paddysim.pem.sampler import TrackerEmulation, _State, detect_draw, edge_offsets
+from paddysim.pem.sampler import TrackerEmulation, _State, cut_bottom, detect_draw, edge_offsets
 from paddysim.pem.states import FrameState, box_reference, object_states, stretches
 from perception.tables import markdown_table
 
 QUANTITIES = ("detected", "tracked", "edge_x1", "edge_y1", "edge_x2", "edge_y2",
-              "confirmation_delay", "track_length", "miss_run")
+              "bottom_cut", "confirmation_delay", "track_length", "miss_run")
 RANGE_EDGES = (0.0, 2.0, 4.0, 8.0, 16.0, 40.0)  # m: coarser than the fit's, for counts
 MIN_SAMPLES, MARGIN = 400, 0.05
 
@@ -60,6 +62,8 @@ def quantities(frames: list[FrameState]) -> list[tuple[str, float, float]]:
         if s.edge_error is not None:
             for name, v in zip(QUANTITIES[2:6], s.edge_error, strict=True):
                 out.append((name, s.range_m, v))
+        if s.bottom_share is not None:
+            out.append(("bottom_cut", s.range_m, s.bottom_share))
     for part in stretches(frames):
         first_det = None
         run_id, run_start, run_len = None, None, 0
@@ -99,6 +103,21 @@ def _v1_edges(model: PerceptionErrorModel, noise, ref) -> tuple:
     bottom = ref[3] + (mu[1] + noise[1]) * h
     nw, nh = w * math.exp(mu[2] + noise[2]), h * math.exp(mu[3] + noise[3])
     return edge_errors(ref, (cx - nw / 2, bottom - nh, cx + nw / 2, bottom))
+
+
+def _bottom_share(model: PerceptionErrorModel, s: _State, rec: dict, range_m: float,
+                  image_height: float) -> float | None:
+    """The pem side's ``bottom_cut`` of a tracked frame: the box bottom the sampler draws
+    (:func:`~paddysim.pem.sampler.cut_bottom`, else the reference and its bias, clipped)
+    over the image height, where the amodal box ends below the image."""
+    ref = rec.get("amodal_box")
+    if ref is None or ref[3] <= image_height or model.edges is None:
+        return None
+    cut = cut_bottom(model, s, ref, rec["class_name"], range_m, image_height)
+    if cut is None:
+        e = edge_offsets(model, s, rec["class_name"], range_m)
+        cut = ref[3] + e[3] * (ref[3] - ref[1])
+    return min(max(cut, 0.0), image_height) / image_height
 
 
 def replay(run: Run, model: PerceptionErrorModel, rng: np.random.Generator
@@ -142,8 +161,9 @@ def replay(run: Run, model: PerceptionErrorModel, rng: np.random.Generator
             if output and ref is not None:
                 err = tuple(edge_offsets(model, s, rec["class_name"], r)) \
                     if model.edges is not None else _v1_edges(model, s.noise, ref)
+            share = _bottom_share(model, s, rec, r, run.height) if output else None
             seq.append(FrameState(f, rec, r, bins.range_bin(r), detected,
-                                  s.track_id if output else None, err))
+                                  s.track_id if output else None, err, share))
         out[actor] = seq
     return out
 
@@ -234,8 +254,13 @@ def plot(report: dict, out: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(3, 3, figsize=(12, 9), sharey=True)
-    for ax, name in zip(axes.ravel(), QUANTITIES, strict=True):
+    cols = 4
+    grid = -(-len(QUANTITIES) // cols)
+    fig, axes = plt.subplots(grid, cols, figsize=(4 * cols, 3 * grid), sharey=True,
+                             squeeze=False)
+    for ax in axes.ravel()[len(QUANTITIES):]:
+        ax.set_visible(False)
+    for ax, name in zip(axes.ravel(), QUANTITIES, strict=False):
         rows = [r for r in report["rows"] if r["quantity"] == name]
         xs = np.arange(len(rows))
         for x, r in zip(xs, rows, strict=True):

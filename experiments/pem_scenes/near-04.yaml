@@ -1,0 +1,14 @@
+description: >-
+  Error-model fit scene (near range): a farmer walks at 0.6 m/s toward the machine,
+  +0.0 m beside its path, while the machine drives at 0.2 m/s, until the body runs
+  past the image's bottom edge.
+seed: 44
+duration: 12.0
+transplanter: {speed: 0.2, start_pass: 8, start_along: 6.0}
+actors:
+  - kind: farmer
+    start: [9.0, 0.0]
+    heading: 180
+    script:
+      - walk_to: [-4.0, 0.0]
+        speed: 0.6
