@@ -5,10 +5,11 @@ Near the machine a body runs past the bottom of the image: its amodal box ends b
 last row. The edge errors of :mod:`paddysim.pem.edges` leave such frames out (their
 reference box is not whole), and clipping a biased box to the image would put the box's
 bottom exactly on the last row in every frame. The real stack does not do that: the
-detector's box on a cut body ends on the last row or some rows short of it, and deep
-SORT's Kalman box trails while the body grows, so the bottom that the ground position is
-read from wanders over the last tenth of the image. A policy trained on the clipped edge
-learns a cue (the box touching the bottom) that real tracks give later or never.
+detector's box on a cut body ends on the last row or short of it (in the fit's runs from
+0.55 to 1 of the image height, and a track keeps its share from frame to frame), and
+deep SORT's Kalman box trails while the body grows, so the bottom that the ground
+position is read from reaches the last row later, or never. A policy trained on the
+clipped edge learns a cue (the box touching the bottom) that real tracks give late.
 
 The fit keeps, per (class, range bin), the quantiles (:data:`LEVELS`) of the tracked box's
 bottom as a share of the image height, clipped to 1, over the frames whose amodal bottom
