@@ -23,6 +23,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="the JSON of `pem visibility-check`: its projected-cylinder vs "
                    "amodal-box offsets go into the model, so the sampler applies the fitted "
                    "edge biases to an estimate of the amodal box")
+    f.add_argument("--border", action="store_true",
+                   help="also fit box_border: the box bottom of a body cut by the image's "
+                   "bottom edge from the real tracks' quantiles instead of the clipped "
+                   "edge bias (not in the shipped model: see assets/pem/pem.md)")
     f.set_defaults(func=fit_main)
     c = sub.add_parser("visibility-check", help="render episodes and measure the sampler's "
                        "geometry (visibility stand-in, projected box) against the renderer")
@@ -101,7 +105,7 @@ def fit_main(args: argparse.Namespace) -> int:
         if not isinstance(check, dict) or not isinstance(check.get("geometry"), dict):
             raise InputError(f"--geometry {args.geometry}: field geometry is missing (write "
                              "the file with `paddysim pem visibility-check --json FILE`)")
-    data = fit(args.runs, min_iou=args.match_iou)
+    data = fit(args.runs, min_iou=args.match_iou, border=args.border)
     if check is not None:
         data["geometry"] = check["geometry"]
         data["visibility_stand_in"] = {k: check.get(k) for k in ("samples", "stand_in",

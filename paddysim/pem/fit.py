@@ -27,9 +27,9 @@ Version 2 adds (see :mod:`paddysim.pem.edges`, :mod:`paddysim.pem.border` and
   against the amodal box, per class and range bin, from objects at least half seen and
   inside the image; the sampler applies these instead of ``box_noise`` (kept for the
   report and for comparison);
-- **box_border**: where the amodal box ends below the image (a body cut by the bottom
-  edge, near the machine), the quantiles of the tracked box's bottom as a share of the
-  image height, per class and range bin;
+- **box_border** (with ``border``: ``paddysim pem fit --border``): where the amodal box
+  ends below the image (a body cut by the bottom edge, near the machine), the quantiles of
+  the tracked box's bottom as a share of the image height, per class and range bin;
 - **miss_chain**: hit → miss and miss → hit transition counts per range bin along each
   object's consecutive frames in view (correlated misses).
 """
@@ -201,8 +201,10 @@ def blind_zone(trials: list[int], hits: list[int]) -> float:
     return edge
 
 
-def fit(paths: list[str | Path], min_iou: float = MATCH_IOU, max_age_frames: int = 30) -> dict:
-    """The model (a JSON-ready dict) from the run folders ``paths``."""
+def fit(paths: list[str | Path], min_iou: float = MATCH_IOU, max_age_frames: int = 30,
+        border: bool = False) -> dict:
+    """The model (a JSON-ready dict) from the run folders ``paths``; with ``border``, its
+    ``box_border`` section too."""
     tally = _Tally()
     runs = [load_run(p) for p in paths]
     rates = {run.rate for run in runs}
@@ -244,7 +246,7 @@ def fit(paths: list[str | Path], min_iou: float = MATCH_IOU, max_age_frames: int
         "tracked": {"trials": trk_trials, "hits": trk_hits},
         "box_noise": _noise(tally),
         "box_bias": fit_edges(edge_samples),
-        "box_border": fit_border(border_samples, n_bins),
+        **({"box_border": fit_border(border_samples, n_bins)} if border else {}),
         "miss_chain": count_transitions(sequences, n_bins),
         "tracking": {
             "confirmation_delay_frames": {"values": sorted(delays),

@@ -3,7 +3,6 @@ run folders, its look-up, the sampler's use of it and the checks of a file's sec
 
 from __future__ import annotations
 
-import copy
 import json
 
 import numpy as np
@@ -80,7 +79,7 @@ def test_fit_keeps_quantiles_pools_sparse_bins_and_backs_off_a_sparse_class():
 
 
 def test_fit_reads_cut_frames_from_runs_and_the_sampler_draws_from_them(tmp_path):
-    data = fit([_cut_run(tmp_path)])
+    data = fit([_cut_run(tmp_path)], border=True)
     section = data["box_border"]
     assert section["all"]["samples"] == 30  # the near person in every frame, not the far
     assert section["all"]["quantiles"][0] == pytest.approx(400 / 480, abs=1e-5)
@@ -97,10 +96,10 @@ def test_fit_reads_cut_frames_from_runs_and_the_sampler_draws_from_them(tmp_path
     assert cut_bottom(model, state, (250.0, 100.0, 390.0, 470.0), "person", 1.2, 480.0) \
         is None
     assert model.border.quantiles("person", rb) is not None
-    # a version 2 file without the section (fitted before it existed) samples as before
-    older = copy.deepcopy(data)
-    del older["box_border"]
-    assert cut_bottom(PerceptionErrorModel(older), state, ref, "person", 1.2, 480.0) is None
+    # a version 2 file without the section (the default fit) clips as before
+    plain = fit([tmp_path / "cut"])
+    assert "box_border" not in plain
+    assert cut_bottom(PerceptionErrorModel(plain), state, ref, "person", 1.2, 480.0) is None
 
 
 @pytest.mark.parametrize("edit, field", [
@@ -110,7 +109,7 @@ def test_fit_reads_cut_frames_from_runs_and_the_sampler_draws_from_them(tmp_path
     (lambda b: b["cells"][0].__setitem__("range_bin", 99), "box_border.cells[0]"),
 ])
 def test_a_bad_border_section_is_refused_naming_the_field(tmp_path, edit, field):
-    data = fit([_cut_run(tmp_path)])
+    data = fit([_cut_run(tmp_path)], border=True)
     data["box_border"]["cells"][0]["quantiles"][0] = 0.8  # distinct values to reverse
     edit(data["box_border"])
     with pytest.raises(InputError, match=field.replace("[", r"\[").replace("]", r"\]")):
@@ -125,7 +124,7 @@ def test_the_env_draws_a_cut_bodys_box_bottom_from_the_section(tmp_path):
     from paddysim.envs.paddy_avoid import PaddyAvoidEnv
     from paddysim.pem.sampler import cylinder_box
 
-    data = fit([_cut_run(tmp_path)])
+    data = fit([_cut_run(tmp_path)], border=True)
     for cell in data["box_border"]["cells"]:
         cell["quantiles"] = [0.6] * len(LEVELS)
     data["box_border"]["all"]["quantiles"] = [0.6] * len(LEVELS)
@@ -154,3 +153,13 @@ def test_the_env_draws_a_cut_bodys_box_bottom_from_the_section(tmp_path):
             break
     env.close()
     assert cut >= 1 and inside > 5
+
+
+def test_pem_fit_writes_the_section_only_with_border(tmp_path):
+    from paddysim.cli import main as cli_main
+
+    run = _cut_run(tmp_path)
+    for flag, present in (([], False), (["--border"], True)):
+        out = tmp_path / f"pem{len(flag)}.json"
+        assert cli_main(["pem", "fit", str(run), "--out", str(out), *flag]) == 0
+        assert ("box_border" in json.loads(out.read_text())) is present
