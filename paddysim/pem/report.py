@@ -59,8 +59,9 @@ def summary(model: PerceptionErrorModel) -> str:
 
 
 def summary_v2(model: PerceptionErrorModel) -> list[str]:
-    """The version 2 parts: edge biases by class and range, the miss chain, the geometry
-    correction and the visibility stand-in's error (none for a version 1 model)."""
+    """The version 2 parts: edge biases by class and range, the miss chain, the cut body's
+    box bottom, the geometry correction and the visibility stand-in's error (none for a
+    version 1 model)."""
     if model.version < 2:
         return [f"  version {model.version}: one box noise for all ranges, independent "
                 "misses (refit with `paddysim pem fit` for the version 2 parts)"]
@@ -87,6 +88,13 @@ def summary_v2(model: PerceptionErrorModel) -> list[str]:
                  + ", ".join(f"{bins.RANGE_EDGES[i]:g} m: {a:.2f}/{b:.2f}"
                              for i, (a, b) in enumerate(zip(hm, mh, strict=True))
                              if a is not None and b is not None))
+    border = d.get("box_border")
+    if border is not None and border["all"]["quantiles"] is not None:
+        q = dict(zip(border["levels"], border["all"]["quantiles"], strict=True))
+        lines.append(f"  box border: the box bottom of a body cut by the image's bottom edge "
+                     f"from {border['all']['samples']} tracked frames, share of the image "
+                     f"height p10 {q[0.1]:.2f}, median {q[0.5]:.2f}, p90 {q[0.9]:.2f} (all "
+                     f"classes and ranges; {len(border['cells'])} cells)")
     if d.get("geometry") is not None:
         n = sum(c["samples"] for c in d["geometry"]["cells"])
         lines.append(f"  geometry: projected cylinder → amodal box offsets from {n} rendered "

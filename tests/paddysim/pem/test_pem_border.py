@@ -163,3 +163,14 @@ def test_pem_fit_writes_the_section_only_with_border(tmp_path):
         out = tmp_path / f"pem{len(flag)}.json"
         assert cli_main(["pem", "fit", str(run), "--out", str(out), *flag]) == 0
         assert ("box_border" in json.loads(out.read_text())) is present
+
+
+def test_pem_report_states_the_border_section(tmp_path):
+    from paddysim.pem.report import summary
+
+    data = fit([_cut_run(tmp_path)], border=True)
+    text = summary(PerceptionErrorModel(data))
+    assert "box border" in text and "from 30 tracked frames" in text
+    # half the frames end on the last row, half at 400 / 480 px
+    assert "p10 0.83, median 0.92, p90 1.00" in text
+    assert "box border" not in summary(PerceptionErrorModel(fit([tmp_path / "cut"])))
