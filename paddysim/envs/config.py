@@ -42,8 +42,9 @@ REWARD = Group("reward", "the env's reward terms", {
 })
 
 PEM = Group("pem", "the perception error model of obs='pem' (env key perception.pem)", {
-    "pem": Setting("path", None, "pem.json file; null = the shipped assets/pem/pem.json",
-                   nullable=True),
+    "pem": Setting("path", None, "pem.json file; null = the shipped assets/pem/pem-v2.json "
+                   "(version 2, fitted on the shipped stack; assets/pem/pem.json is the "
+                   "version 1 model)", nullable=True),
 })
 
 # the perception settings of obs="tracks" (paddysim.loop.pipeline.SCHEMA, checked by

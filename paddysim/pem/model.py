@@ -31,7 +31,8 @@ from paddysim.pem.fit import FORMAT, VERSIONS
 from perception.errors import InputError
 from perception.yamlio import read_text_checked
 
-DEFAULT_FILE = Path(__file__).resolve().parents[2] / "assets" / "pem" / "pem.json"
+# the default model: version 2, fitted and validated per policy on the shipped stack
+DEFAULT_FILE = Path(__file__).resolve().parents[2] / "assets" / "pem" / "pem-v2.json"
 
 
 MAX_BYTES = 64 << 20  # 64 MiB: the largest pem.json read
@@ -288,7 +289,7 @@ class PerceptionErrorModel:
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> PerceptionErrorModel:
-        """Read ``path`` (default: the shipped ``assets/pem/pem.json``)."""
+        """Read ``path`` (default: the shipped ``assets/pem/pem-v2.json``)."""
         path = Path(path) if path is not None else DEFAULT_FILE
         text = read_text_checked(path, "perception error model", MAX_BYTES)
         try:

@@ -88,7 +88,9 @@ def _digest(kwargs: dict, actions: list, seed: int) -> tuple[str, int]:
 # each expected digest was recorded on the env before its modes came from the registries
 # (floats to 6 significant digits), and again when info gained the contact keys and
 # distances became body gaps (lower bounds far off): observations the same, rewards the
-# same but three steps of the ghost case (the ellipsoid hulls, a centimetre nearer)
+# same but three steps of the ghost case (the ellipsoid hulls, a centimetre nearer); the
+# pem cases name the version 1 model they were recorded with
+V1 = {"perception": {"pem": "assets/pem/pem.json"}}
 CASES = {
     "ground_truth-continuous": (
         {"scenario": "crossing_farmer"}, _continuous(30), 3,
@@ -98,14 +100,15 @@ CASES = {
          "action_delay": 2}, _discrete(30), 1,
         "8428f13c04968c94da050b842dc0d6b33d6efbd69ef4ba7c8f000e980d9b2941", 30),
     "pem-continuous-memory": (
-        {"scenario": "head_on_approach", "obs": "pem", "memory": True}, _continuous(30), 2,
+        {"scenario": "head_on_approach", "obs": "pem", "memory": True, **V1}, _continuous(30), 2,
         "ad134f48edf5fdca009bea161688b9993d9c47a42c6de5b4121573aecd6eef17", 30),
     "pem-discrete": (
-        {"scenario": "crossing_farmer", "obs": "pem", "action": "discrete"}, _discrete(30), 4,
+        {"scenario": "crossing_farmer", "obs": "pem", "action": "discrete", **V1}, _discrete(30),
+        4,
         "143857ae89cec34da94bf83a693ddaca4795e9460c76393dd3e96d66bb521655", 30),
     "pem-discrete-memory-ghost": (  # the blind-zone memory holds a ghost from step 118
-        {"scenario": "head_on_approach", "obs": "pem", "action": "discrete", "memory": True},
-        _discrete(130), 1,
+        {"scenario": "head_on_approach", "obs": "pem", "action": "discrete", "memory": True,
+         **V1}, _discrete(130), 1,
         "01809ff127278dfbfcaff5ac22ccc814ed4cfce1db97c7c1670723b515ed6122", 130),
 }
 

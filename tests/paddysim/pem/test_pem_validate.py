@@ -14,9 +14,12 @@ from paddysim.pem.model import PerceptionErrorModel
 
 
 def test_the_shipped_model_loads_and_the_env_samples_from_it():
-    model = PerceptionErrorModel.load()
+    model = PerceptionErrorModel.load()  # the default: version 2, fitted on the shipped stack
     src = model.data["fitted_from"]
-    assert len(src["runs"]) == 16 and src["frames"] >= 2000
+    assert model.version == 2 and len(src["runs"]) == 26 and src["frames"] >= 3000
+    assert sum("/near-" in run for run in src["runs"]) == 10  # the near-range scenes
+    v1 = PerceptionErrorModel.load("assets/pem/pem.json")  # the previous default still loads
+    assert v1.version == 1
     # the model answers everywhere, and the near field is worse than mid range
     assert 0.0 <= model.p_detect("person", "walk", 0.5, 0.3) <= 1.0
     assert model.p_detect("person", "walk", 8.0, 1.0) > 0.8
