@@ -361,7 +361,8 @@ def test_pem_fit_of_a_good_hand_made_folder_loads_back(tmp_path, capsys):
 
 # ---------------------------------------------------------------- pem.json
 def _pem(change: Callable[[dict], None]) -> dict:
-    data = json.loads(DEFAULT_FILE.read_text(encoding="utf-8"))
+    """The version 1 model (``pem.json``, beside the default) with ``change`` made."""
+    data = json.loads(DEFAULT_FILE.with_name("pem.json").read_text(encoding="utf-8"))
     change(data)
     return data
 
