@@ -67,9 +67,8 @@ PEM_FIT_SEED, PEM_HELDOUT_SEED, PEM_FRAMES = 11, 21, 120
 # otherwise leave the near range's box-bias cells under their minimum of samples (seeds
 # outside the policy validation's 0-19 and the held-out runs' 21)
 PEM_NEAR_SCENE, PEM_NEAR_SEEDS = "head_on_approach", (31, 32, 33, 34, 35, 36, 37, 38)
-# and near-range fit scenes (experiments/pem_scenes/near-*.yaml): a farmer or a buffalo
-# walking into a slow or stopped machine, so that the frames where the body runs past
-# the image's bottom edge (box_border) come from more than the head-on scene's few
+# and near-range fit scenes (experiments/pem_scenes/near-*.yaml, at their own seeds): a
+# farmer or a buffalo walking into a slow or stopped machine, for the last two metres
 _REPO = Path(__file__).resolve().parents[1]
 PEM_CUT_SCENES = tuple(sorted(str(p.relative_to(_REPO)) for p in
                               (_REPO / "experiments" / "pem_scenes").glob("near-*.yaml")))

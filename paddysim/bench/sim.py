@@ -181,11 +181,9 @@ def measure_layers(frames: int) -> dict:
         for k, layer in enumerate(LAYERS, start=1):  # going down...
             switches[layer][0]()
             time_state(k)
-        for k in range(len(LAYERS), 0, -1):  # ...and back up
-            if k < len(LAYERS):
-                time_state(k)
-            switches[LAYERS[k - 1]][1]()
-        time_state(0)
+        for k in range(len(LAYERS) - 1, -1, -1):  # ...and back up
+            switches[LAYERS[k]][1]()
+            time_state(k)
         ms = {key: float(np.median(v)) for key, v in times.items()}
         last = len(LAYERS)
 

@@ -9,7 +9,8 @@ share — so a sparse table still answers everywhere with the most specific data
 Versions: a version 2 file (``paddysim pem fit`` writes it) adds ``box_bias`` (edge biases
 and spreads by class and range, :mod:`paddysim.pem.edges`) and ``miss_chain`` (correlated
 misses, :mod:`paddysim.pem.chain`), and may add ``box_border`` (the box bottom of bodies
-cut by the image's bottom edge, :mod:`paddysim.pem.border`). A version 1 file still loads and samples exactly as
+cut by the image's bottom edge, :mod:`paddysim.pem.border`). A version 1 file still loads
+and samples exactly as
 before (one box noise for all ranges, independent misses): ``version`` tells the sampler
 which parts it has. Any other version is refused naming the versions this paddysim reads.
 """
@@ -268,19 +269,21 @@ class PerceptionErrorModel:
     def _border(data: dict, source: str, n_bins: int) -> BorderTable:
         """Check and load the optional ``box_border`` section (:mod:`paddysim.pem.border`)."""
         bd = "box_border"
+        _need(data, bd, dict, source)
         levels = _numbers(data, f"{bd}.levels", source, low=0, high=1)
         if len(levels) < 2 or any(b <= a for a, b in zip(levels, levels[1:], strict=False)):
-            raise InputError(f"{source}: field {bd}.levels must rise from 0 to 1 in at least "
-                             "two steps")
+            raise InputError(f"{source}: field {bd}.levels must hold at least two numbers "
+                             "in 0..1, each above the one before")
         n = len(levels)
-        if data[bd].get("all", {}).get("quantiles") is not None:
+        if _need(data, f"{bd}.all", dict, source).get("quantiles") is not None:
             _numbers(data, f"{bd}.all.quantiles", source, n, low=0, high=1)
         for i, c in enumerate(_need(data, f"{bd}.cells", list, source)):
             q = c.get("quantiles") if isinstance(c, dict) else None
             ok = isinstance(c, dict) and isinstance(c.get("class"), str) and \
                 _is_int(c.get("range_bin")) and 0 <= c["range_bin"] < n_bins and \
                 isinstance(q, list) and len(q) == n and all(map(_is_number, q)) and \
-                all(0 <= v <= 1 for v in q) and all(b >= a for a, b in zip(q, q[1:], strict=False))
+                all(0 <= v <= 1 for v in q) and \
+                all(b >= a for a, b in zip(q, q[1:], strict=False))
             if not ok:
                 raise InputError(f"{source}: field {bd}.cells[{i}] needs class (string), "
                                  f"range_bin (0..{n_bins - 1}) and quantiles ({n} rising "

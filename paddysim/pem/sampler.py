@@ -194,6 +194,15 @@ def cut_bottom(model: PerceptionErrorModel, s: _State, ref, class_name: str,
     return None if share is None else share * image_height
 
 
+def box_bottom(model: PerceptionErrorModel, s: _State, ref, y2_error: float,
+               class_name: str, range_m: float, image_height: float) -> float:
+    """The output box's bottom (px, before clipping) for the reference box ``ref``: the
+    cut body's (:func:`cut_bottom`) where there is one, else ``ref``'s bottom moved by the
+    edge error ``y2_error`` (units of its height)."""
+    cut = cut_bottom(model, s, ref, class_name, range_m, image_height)
+    return cut if cut is not None else ref[3] + y2_error * (ref[3] - ref[1])
+
+
 class PemTracks:
     """Per-episode sampler (see the module docstring); ``rng`` seeds every draw."""
 
@@ -291,10 +300,8 @@ class PemTracks:
                                                                bins.range_bin(range_m)))
         w, h = box[2] - box[0], box[3] - box[1]
         x1, y1 = box[0] + e[0] * w, box[1] + e[1] * h
-        x2, y2 = box[2] + e[2] * w, box[3] + e[3] * h
-        cut = cut_bottom(self.model, s, box, class_name, range_m, self.h)
-        if cut is not None:
-            y2 = cut
+        x2 = box[2] + e[2] * w
+        y2 = box_bottom(self.model, s, box, e[3], class_name, range_m, self.h)
         x1, x2 = max(min(x1, x2), 0.0), min(max(x1, x2), self.w)
         y1, y2 = max(min(y1, y2), 0.0), min(max(y1, y2), self.h)
         ground = ground_point(self.K, pose, 0.5 * (x1 + x2), y2) if x2 > x1 and y2 > y1 \

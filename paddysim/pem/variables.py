@@ -36,7 +36,7 @@ from paddysim.pem.distances import halves, ks, wasserstein
 from paddysim.pem.edges import edge_errors
 from paddysim.pem.model import PerceptionErrorModel
 from paddysim.pem.runs import Run, load_run
-from paddysim.pem.sampler import TrackerEmulation, _State, cut_bottom, detect_draw, edge_offsets
+from paddysim.pem.sampler import TrackerEmulation, _State, box_bottom, detect_draw, edge_offsets
 from paddysim.pem.states import FrameState, box_reference, object_states, stretches
 from perception.tables import markdown_table
 
@@ -108,16 +108,15 @@ def _v1_edges(model: PerceptionErrorModel, noise, ref) -> tuple:
 def _bottom_share(model: PerceptionErrorModel, s: _State, rec: dict, range_m: float,
                   image_height: float) -> float | None:
     """The pem side's ``bottom_cut`` of a tracked frame: the box bottom the sampler draws
-    (:func:`~paddysim.pem.sampler.cut_bottom`, else the reference and its bias, clipped)
+    (:func:`~paddysim.pem.sampler.box_bottom`, clipped)
     over the image height, where the amodal box ends below the image."""
     ref = rec.get("amodal_box")
     if ref is None or ref[3] <= image_height or model.edges is None:
         return None
-    cut = cut_bottom(model, s, ref, rec["class_name"], range_m, image_height)
-    if cut is None:
-        e = edge_offsets(model, s, rec["class_name"], range_m)
-        cut = ref[3] + e[3] * (ref[3] - ref[1])
-    return min(max(cut, 0.0), image_height) / image_height
+    cls = rec["class_name"]
+    bottom = box_bottom(model, s, ref, edge_offsets(model, s, cls, range_m)[3], cls,
+                        range_m, image_height)
+    return min(max(bottom, 0.0), image_height) / image_height
 
 
 def replay(run: Run, model: PerceptionErrorModel, rng: np.random.Generator
